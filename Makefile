@@ -1,0 +1,24 @@
+# Two commands: `make tour` (set up, run the main job) and `make test` (set up, run the tests).
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+
+.PHONY: tour test bench clean
+
+$(BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e ".[test]"
+	touch $@
+
+tour: $(BIN)/.installed
+	MPLBACKEND=Agg $(BIN)/hoverlab tour
+
+test: $(BIN)/.installed
+	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+bench: $(BIN)/.installed
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) hoverlab-out

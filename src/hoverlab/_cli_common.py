@@ -1,0 +1,76 @@
+"""Helpers shared by the CLI's subcommands: parsing matrices, building the plant, JSON output."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ._validate import HoverlabError
+from .analysis import linearize
+from .models import PlanarQuadrotor, Quadrotor, make_model
+
+
+def parse_weights(text: str, n: int, name: str) -> np.ndarray:
+    """``"1,2,3"`` -> diag(1, 2, 3); a single number -> that number times the identity; ``"[[..],[..]]"``
+    (JSON) -> a full matrix."""
+    text = text.strip()
+    try:
+        if text.startswith("[["):
+            return np.array(json.loads(text), float)
+        values = [float(v) for v in text.replace(" ", "").split(",") if v]
+    except (ValueError, json.JSONDecodeError):
+        raise HoverlabError(f"--{name} must be comma-separated numbers (a diagonal) or a JSON matrix, got {text!r}")
+    if len(values) == 1:
+        values = values * n
+    if len(values) != n:
+        raise HoverlabError(f"--{name} needs {n} diagonal entries, got {len(values)}")
+    return np.diag(values)
+
+
+def plant(args):
+    """Model, operating point and linearization for ``--model``/``--preset``/``--inputs``."""
+    model = make_model(args.model, **({"preset": args.preset} if args.preset else {}))
+    x_eq, u_eq = model.equilibrium()
+    A, B = linearize(model, x_eq, u_eq, error_state=isinstance(model, Quadrotor))
+    names = list(model.error_state.names if isinstance(model, Quadrotor) else model.state.names)
+    inputs = list(model.input.names)
+    u_lo, u_hi = model.u_min - u_eq, model.u_max - u_eq
+    if getattr(args, "inputs", "rotors") == "wrench":
+        if not isinstance(model, PlanarQuadrotor):
+            raise HoverlabError("--inputs wrench is for planar_quadrotor (inputs [dF, M])")
+        mix = np.linalg.inv(model.mixer_matrix)
+        B = B @ mix  # rotor thrusts = mix @ [F, M]
+        inputs = ["dF", "M"]
+        p = model.params
+        h = p.hover_rotor_thrust
+        m_lim = 2 * p.arm * min(h, p.rotor_thrust_max - h)  # moment both rotors can give about hover
+        u_lo = np.array([-p.hover_thrust, -m_lim])
+        u_hi = np.array([2 * p.rotor_thrust_max - p.hover_thrust, m_lim])
+    return model, A, B, names, inputs, u_lo, u_hi
+
+
+def to_jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        if np.iscomplexobj(obj):
+            return [[float(z.real), float(z.imag)] for z in obj.ravel()] if obj.ndim == 1 else \
+                to_jsonable(obj.tolist())
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, complex):
+        return [obj.real, obj.imag]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if np.isfinite(v) else (None if np.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def dump_json(doc) -> str:
+    return json.dumps(to_jsonable(doc), indent=2)

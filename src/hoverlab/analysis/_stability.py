@@ -1,0 +1,123 @@
+"""Stability from eigenvalues, per-mode frequency and damping, and scale-robust controllability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+import scipy.linalg
+
+from .._validate import as_matrix
+
+
+class StabilityClass(str, Enum):
+    ASYMPTOTICALLY_STABLE = "asymptotically stable"
+    MARGINALLY_STABLE = "marginally stable"
+    UNSTABLE = "unstable"
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvalue of ``x_dot = A x`` read as a mode."""
+
+    eigenvalue: complex  #: 1/s
+    natural_frequency: float  #: |lambda|, rad/s
+    damping_ratio: float  #: -Re(lambda)/|lambda| (1 for a real stable pole, -1 real unstable)
+    time_constant: float  #: -1/Re(lambda), s (inf on the imaginary axis, negative if unstable)
+
+    def as_dict(self):
+        return {"eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag], "natural_frequency": self.natural_frequency,
+                "damping_ratio": self.damping_ratio, "time_constant": self.time_constant}
+
+
+def modes(A) -> list[Mode]:
+    """Modes of a continuous-time ``A`` sorted from slowest to fastest."""
+    eig = np.linalg.eigvals(as_matrix("A", A))
+    out = []
+    for lam in sorted(eig, key=lambda z: (abs(z.real), abs(z.imag))):
+        wn = abs(lam)
+        zeta = -lam.real / wn if wn > 0 else np.nan
+        tau = -1.0 / lam.real if lam.real != 0 else np.inf
+        out.append(Mode(complex(lam), float(wn), float(zeta), float(tau)))
+    return out
+
+
+def classify(A, tol: float = 1e-9, discrete: bool = False) -> StabilityClass:
+    """Asymptotically stable / marginally stable / unstable for ``x_dot = A x`` (or ``x[k+1] = A x[k]``).
+
+    An eigenvalue on the boundary (|Re| <= tol, or ||z| - 1| <= tol) counts as marginal only if it is
+    semisimple; a Jordan block there (the double integrator's repeated zero) grows and is unstable.
+    """
+    A = as_matrix("A", A)
+    eig = np.linalg.eigvals(A)
+    margin = np.abs(eig) - 1 if discrete else eig.real
+    scale = max(1.0, np.max(np.abs(eig)))
+    if np.all(margin < -tol * scale):
+        return StabilityClass.ASYMPTOTICALLY_STABLE
+    if np.any(margin > tol * scale):
+        return StabilityClass.UNSTABLE
+    n = A.shape[0]
+    for lam in eig[np.abs(margin) <= tol * scale]:
+        algebraic = int(np.sum(np.abs(eig - lam) <= 1e-6 * scale))
+        geometric = n - np.linalg.matrix_rank(A - lam * np.eye(n), tol=1e-8 * scale)
+        if geometric < algebraic:
+            return StabilityClass.UNSTABLE
+    return StabilityClass.MARGINALLY_STABLE
+
+
+@dataclass(frozen=True)
+class Controllability:
+    controllable: bool
+    rank: int  #: numerical rank of the (scaled) controllability matrix
+    n: int
+    uncontrollable_eigenvalues: tuple[complex, ...]  #: modes the input cannot move (PBH test)
+
+    def stabilizable(self, tol: float = 1e-9) -> bool:
+        """True when every uncontrollable mode is asymptotically stable."""
+        return all(lam.real < -tol for lam in self.uncontrollable_eigenvalues)
+
+
+def _scaled(A, B):
+    # Balancing A and normalizing B's columns makes the rank test independent of units
+    # (a quadrotor's B spans 1 ... 7e4).
+    A_bal, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    B_bal = B / scale[:, None]
+    norms = np.linalg.norm(B_bal, axis=0)
+    return A_bal, B_bal / np.where(norms > 0, norms, 1.0)
+
+
+def controllability(A, B, tol: float = 1e-9) -> Controllability:
+    """Controllability of ``(A, B)`` by the PBH test on balanced, column-normalized matrices."""
+    A = as_matrix("A", A)
+    n = A.shape[0]
+    B = as_matrix("B", B, (n, np.shape(B)[1] if np.ndim(B) == 2 else 1), what=f" (A is {n}x{n})")
+    As, Bs = _scaled(A, B)
+    eig = np.linalg.eigvals(As)
+    scale = max(1.0, np.linalg.norm(As, 2))
+    bad = []
+    for lam in _distinct(eig):
+        s = np.linalg.svd(np.hstack([lam * np.eye(n) - As, Bs]), compute_uv=False)
+        if s[-1] <= tol * scale:
+            bad.append(complex(lam))
+    # rank of the Krylov matrix with each block normalized, for reporting
+    blocks, Mk = [], Bs
+    for _ in range(n):
+        blocks.append(Mk / max(np.linalg.norm(Mk), 1e-300))
+        Mk = As @ Mk
+    rank = int(np.linalg.matrix_rank(np.hstack(blocks), tol=1e-10))
+    return Controllability(not bad, rank if not bad else min(rank, n - len(bad)), n, tuple(bad))
+
+
+def observability(A, C, tol: float = 1e-9) -> Controllability:
+    """Observability of ``(A, C)``: controllability of ``(A^T, C^T)``."""
+    A = as_matrix("A", A)
+    return controllability(A.T, as_matrix("C", C).T, tol)
+
+
+def _distinct(eig, tol=1e-7):
+    out = []
+    for lam in eig:
+        if all(abs(lam - o) > tol * max(1.0, abs(o)) for o in out):
+            out.append(lam)
+    return out

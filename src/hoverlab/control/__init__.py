@@ -1,0 +1,7 @@
+"""Controllers: open loop, P/PD/PID, linear state feedback, LQR, and actuator-realism checks."""
+
+from ._actuator import ActuatorDemand as ActuatorDemand, ActuatorLimitWarning as ActuatorLimitWarning
+from ._actuator import actuator_demand as actuator_demand
+from ._feedback import OpenLoop as OpenLoop, StateFeedback as StateFeedback
+from ._lqr import LQRResult as LQRResult, bryson as bryson, lqr as lqr, quadratic_cost as quadratic_cost
+from ._pid import PID as PID, AntiWindup as AntiWindup, DerivativeOn as DerivativeOn

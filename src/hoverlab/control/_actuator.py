@@ -1,0 +1,65 @@
+"""Can the motors deliver what a gain asks for?  Worst-case input over a box of states."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validate import HoverlabError, as_matrix, as_vector
+
+
+class ActuatorLimitWarning(UserWarning):
+    """A gain asks for more input than the actuators can give over the states considered."""
+
+
+@dataclass(frozen=True)
+class ActuatorDemand:
+    """Worst-case input a linear gain asks for when ``|x_i| <= x_max_i``."""
+
+    input_names: tuple[str, ...]
+    demand: np.ndarray  #: largest |K dx| per input, in the input's unit
+    headroom: np.ndarray  #: min(u_max - u_ref, u_ref - u_min) per input
+    ratio: np.ndarray  #: demand / headroom (> 1: the motors saturate)
+    worst_state: np.ndarray  #: the corner of the box that asks the most of each input
+
+    @property
+    def feasible(self) -> bool:
+        return bool(np.all(self.ratio <= 1.0))
+
+    def message(self) -> str:
+        j = int(np.argmax(self.ratio))
+        return (f"the gain asks for up to {self.demand[j]:.4g} on {self.input_names[j]} but only {self.headroom[j]:.4g} "
+                f"is available from the operating point ({self.ratio[j]:.3g}x the actuator's range). Lower Q or "
+                f"raise R for that input (Bryson's rule with u_max = the headroom), or shrink the region x_max.")
+
+    def as_dict(self):
+        return {"inputs": list(self.input_names), "demand": self.demand.tolist(), "headroom": self.headroom.tolist(),
+                "ratio": self.ratio.tolist(), "feasible": self.feasible}
+
+
+def actuator_demand(K, x_max, u_ref, u_min, u_max, input_names=None, warn: bool = True) -> ActuatorDemand:
+    """Largest input deviation ``|K dx|`` over the box ``|dx_i| <= x_max_i`` against the limits.
+
+    The maximum of a linear function over a box sits at a corner: ``sum_i |K_ji| x_max_i``. With
+    ``warn`` an :class:`ActuatorLimitWarning` says which input saturates and by how much.
+    """
+    K = as_matrix("K", K)
+    m, n = K.shape
+    x_max = as_vector("x_max", x_max, n, what=" (columns of K)")
+    if np.any(x_max < 0):
+        raise HoverlabError(f"x_max must be >= 0, got {x_max}")
+    u_ref, u_min, u_max = (np.broadcast_to(np.asarray(v, float), (m,)) for v in (u_ref, u_min, u_max))
+    demand = np.abs(K) @ x_max
+    headroom = np.minimum(u_max - u_ref, u_ref - u_min)
+    if np.any(headroom < 0):
+        raise HoverlabError(f"u_ref {u_ref} lies outside the limits [{u_min}, {u_max}]")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(headroom > 0, demand / headroom, np.where(demand > 0, np.inf, 0.0))
+    worst = np.sign(K) * x_max
+    names = tuple(input_names) if input_names is not None else tuple(f"u{j}" for j in range(m))
+    report = ActuatorDemand(names, demand, headroom, ratio, worst)
+    if warn and not report.feasible:
+        warnings.warn(report.message(), ActuatorLimitWarning, stacklevel=2)
+    return report

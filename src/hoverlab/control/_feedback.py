@@ -1,0 +1,42 @@
+"""Linear state feedback about an operating point, and open-loop input schedules."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .._validate import HoverlabError, as_matrix
+
+
+class StateFeedback:
+    """``u = u_ref - K (x - x_ref)`` as a ``(t, x) -> u`` controller (batched over leading dims).
+
+    ``error(x)`` replaces ``x - x_ref`` when the gain lives in other coordinates, e.g. the 3D
+    quadrotor's 12-D error state (``lambda x: model.to_error_state(x, x_ref)``).
+    """
+
+    def __init__(self, K, x_ref=None, u_ref=None, error: Callable[[np.ndarray], np.ndarray] | None = None):
+        self.K = as_matrix("K", K)
+        m, n = self.K.shape
+        self.x_ref = np.zeros(n) if x_ref is None else np.asarray(x_ref, float)
+        self.u_ref = np.zeros(m) if u_ref is None else np.asarray(u_ref, float)
+        if self.u_ref.shape[-1] != m:
+            raise HoverlabError(f"u_ref must have {m} entries (rows of K), got shape {self.u_ref.shape}")
+        if error is None and self.x_ref.shape[-1] != n:
+            raise HoverlabError(f"x_ref must have {n} entries (columns of K), got shape {self.x_ref.shape}")
+        self.error = error
+
+    def __call__(self, t, x):
+        dx = self.error(x) if self.error is not None else np.asarray(x) - self.x_ref
+        return self.u_ref - dx @ self.K.T
+
+
+class OpenLoop:
+    """An input schedule ``u(t)`` that ignores the state (or a constant input)."""
+
+    def __init__(self, u):
+        self._u = u if callable(u) else (lambda t, _u=np.asarray(u, float): _u)
+
+    def __call__(self, t, x):
+        return np.asarray(self._u(t), float)

@@ -1,0 +1,121 @@
+"""LQR (continuous CARE, discrete DARE on the ZOH plant), Bryson's rule, quadratic cost."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .._validate import HoverlabError, as_matrix, as_vector, positive, symmetric_psd
+from ..analysis import controllability, observability
+from ..sim import c2d
+
+
+@dataclass(frozen=True)
+class LQRResult:
+    """``u = -K x`` minimizing ``integral(x'Qx + u'Ru) dt``; ``x0' P x0`` is the optimal cost-to-go."""
+
+    K: np.ndarray
+    P: np.ndarray
+    closed_loop_eigenvalues: np.ndarray  #: of A - B K (1/s); for discrete, of Ad - Bd K (per step)
+    dt: float | None  #: None for continuous time, else the ZOH sample period, s
+
+    def cost_to_go(self, x0) -> float:
+        """Optimal cost ``x0' P x0`` from state ``x0``."""
+        x0 = as_vector("x0", x0, self.P.shape[0])
+        return float(x0 @ self.P @ x0)
+
+    @property
+    def continuous_eigenvalues(self) -> np.ndarray:
+        """Closed-loop eigenvalues in 1/s (for discrete: log(z)/dt)."""
+        if self.dt is None:
+            return self.closed_loop_eigenvalues
+        return np.log(self.closed_loop_eigenvalues.astype(complex)) / self.dt
+
+
+def _check_lqr_inputs(A, B, Q, R):
+    A = as_matrix("A", A)
+    n = A.shape[0]
+    if A.shape != (n, n):
+        raise HoverlabError(f"A must be square, got {A.shape[0]}x{A.shape[1]}")
+    B = np.asarray(B, float)
+    if B.ndim == 1:
+        B = B[:, None]
+    B = as_matrix("B", B)
+    if B.shape[0] != n:
+        raise HoverlabError(f"B must have {n} rows (state dimension), got {B.shape[0]}x{B.shape[1]}")
+    m = B.shape[1]
+    Q = symmetric_psd("Q", as_matrix("Q", Q, (n, n), what=" (state dimension)"))
+    R = symmetric_psd("R", as_matrix("R", R, (m, m), what=" (input dimension)"), definite=True)
+    ctrb = controllability(A, B)
+    if not ctrb.stabilizable():
+        lam = [f"{z.real:.4g}{z.imag:+.4g}j" for z in ctrb.uncontrollable_eigenvalues if z.real >= -1e-9]
+        raise HoverlabError(f"(A, B) is not stabilizable: the modes {', '.join(lam)} 1/s are not stable and the "
+                            f"input cannot move them, so no gain K makes A - B K stable")
+    obs = observability(A, scipy.linalg.sqrtm(Q).real)
+    hidden = [z for z in obs.uncontrollable_eigenvalues if abs(z.real) <= 1e-9]
+    if hidden:
+        lam = ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in hidden)
+        raise HoverlabError(f"Q does not weigh the marginal modes {lam} 1/s ((A, Q^1/2) is not detectable); "
+                            f"the Riccati equation has no stabilizing solution. Put weight on those states.")
+    return A, B, Q, R
+
+
+def lqr(A, B, Q, R, dt: float | None = None) -> LQRResult:
+    """Linear-quadratic regulator for ``x_dot = A x + B u``.
+
+    Continuous (``dt=None``): solves ``A'P + PA - PBR^-1B'P + Q = 0`` and ``K = R^-1 B' P``.
+    Discrete (``dt`` in s): ZOH-discretizes the plant and solves the DARE with weights ``Q dt``,
+    ``R dt``, so ``x0' P x0`` approximates the same integral cost and ``K -> K_continuous`` as dt -> 0.
+    Refuses (HoverlabError) non-square or mismatched shapes, non-symmetric or indefinite Q, R not
+    positive definite, and unstabilizable (A, B).
+    """
+    A, B, Q, R = _check_lqr_inputs(A, B, Q, R)
+    if dt is None:
+        P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        K = np.linalg.solve(R, B.T @ P)
+        eig = np.linalg.eigvals(A - B @ K)
+    else:
+        positive("dt", dt, unit="s")
+        Ad, Bd = c2d(A, B, dt)
+        Qd, Rd = Q * dt, R * dt
+        P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd)
+        K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+        eig = np.linalg.eigvals(Ad - Bd @ K)
+    return LQRResult(K, 0.5 * (P + P.T), eig, dt)
+
+
+def bryson(x_max, u_max) -> tuple[np.ndarray, np.ndarray]:
+    """Bryson's rule: ``Q = diag(1/x_max^2)``, ``R = diag(1/u_max^2)``.
+
+    Each entry is the largest acceptable deviation of that state or input in its own unit; ``inf``
+    means "do not penalize" (weight 0; inputs must stay finite).
+    """
+    x_max = as_vector("x_max", np.where(np.isinf(np.asarray(x_max, float)), 1e300, x_max))
+    u_max = as_vector("u_max", u_max)
+    if np.any(x_max <= 0):
+        raise HoverlabError(f"x_max must be > 0 (largest acceptable deviation of each state), got {x_max}")
+    if np.any(u_max <= 0):
+        raise HoverlabError(f"u_max must be finite and > 0 (largest acceptable input of each channel), got {u_max}")
+    q = np.where(x_max >= 1e300, 0.0, 1.0 / x_max**2)
+    return np.diag(q), np.diag(1.0 / u_max**2)
+
+
+def quadratic_cost(traj, Q, R, x_ref=None, u_ref=None, error=None) -> float:
+    """``integral(x'Qx + u'Ru) dt`` along a :class:`~hoverlab.sim.Trajectory`, in deviation coordinates.
+
+    The state term uses the trapezoid rule, the input term is exact for the held input. ``error(x)``
+    maps states to the coordinates of Q (e.g. the quadrotor's 12-D error state).
+    """
+    x = np.asarray(traj.x, float)
+    u = np.asarray(traj.u, float)
+    dx = error(x) if error is not None else (x - (0.0 if x_ref is None else np.asarray(x_ref, float)))
+    du = u - (0.0 if u_ref is None else np.asarray(u_ref, float))
+    Q = as_matrix("Q", Q, (dx.shape[-1], dx.shape[-1]))
+    R = as_matrix("R", R, (du.shape[-1], du.shape[-1]))
+    dt = np.diff(traj.t)
+    state_term = np.einsum("...i,ij,...j->...", dx, Q, dx)
+    input_term = np.einsum("...i,ij,...j->...", du, R, du)
+    dt_b = dt.reshape((-1,) + (1,) * (state_term.ndim - 1))
+    return np.sum(0.5 * (state_term[1:] + state_term[:-1]) * dt_b + input_term * dt_b, axis=0)

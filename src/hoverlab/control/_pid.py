@@ -1,0 +1,106 @@
+"""P, PD and PID at a fixed rate: derivative filter, output limits, anti-windup, reset."""
+
+from __future__ import annotations
+
+from enum import Enum
+
+import numpy as np
+
+from .._validate import HoverlabError, choice, positive
+
+
+class DerivativeOn(str, Enum):
+    MEASUREMENT = "measurement"  #: -kd dy/dt: no derivative kick when the setpoint jumps
+    ERROR = "error"  #: kd de/dt
+
+
+class AntiWindup(str, Enum):
+    NONE = "none"
+    CLAMP = "clamp"  #: stop integrating while the output is saturated in the error's direction
+    BACK_CALCULATION = "back_calculation"  #: bleed the integral by kb (u_sat - u) (Astrom & Hagglund)
+
+
+class PID:
+    """A discrete PID controller updated every ``dt`` seconds; gains may be arrays (one per channel).
+
+    ``u = kp e + ki * integral(e) + D`` with ``e = setpoint - measurement`` and ``D = -kd dy/dt``
+    (``derivative_on="measurement"``) or ``kd de/dt``; ``derivative_tau`` (s) low-pass filters D.
+    Pass ``measurement_rate`` to :meth:`update` to use a measured derivative (a velocity or a gyro)
+    instead of a finite difference. The output is clipped to ``[u_min, u_max]``.
+    """
+
+    def __init__(self, kp, ki=0.0, kd=0.0, dt: float = 0.01, *, u_min=-np.inf, u_max=np.inf,
+                 derivative_on: DerivativeOn | str = "measurement", derivative_tau: float = 0.0,
+                 anti_windup: AntiWindup | str = "clamp", back_calculation_gain=None):
+        self.kp, self.ki, self.kd = (np.asarray(g, float) for g in (kp, ki, kd))
+        for name, g in (("kp", self.kp), ("ki", self.ki), ("kd", self.kd)):
+            if not np.all(np.isfinite(g)):
+                raise HoverlabError(f"{name} must be finite, got {g}")
+        self.dt = positive("dt", dt, unit="s")
+        self.u_min, self.u_max = np.asarray(u_min, float), np.asarray(u_max, float)
+        if np.any(self.u_min >= self.u_max):
+            raise HoverlabError(f"u_min must be below u_max, got u_min={u_min}, u_max={u_max}")
+        self.derivative_on = choice("derivative_on", derivative_on, DerivativeOn)
+        self.derivative_tau = positive("derivative_tau", derivative_tau, unit="s", allow_zero=True)
+        self.anti_windup = choice("anti_windup", anti_windup, AntiWindup)
+        if back_calculation_gain is None:
+            # tracking time constant Tt = sqrt(Ti Td) (Ti = kp/ki, Td = kd/kp), Tt = Ti when there is no D
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ti = np.where(self.ki != 0, self.kp / np.where(self.ki != 0, self.ki, 1), np.inf)
+                td = np.where(self.kp != 0, self.kd / np.where(self.kp != 0, self.kp, 1), 0.0)
+                tt = np.where(td > 0, np.sqrt(ti * td), ti)
+                back_calculation_gain = np.where(np.isfinite(tt) & (tt > 0), 1.0 / tt, 0.0)
+        self.kb = np.asarray(back_calculation_gain, float)
+        self.reset()
+
+    def reset(self):
+        """Forget the integral, the previous measurement and the derivative filter."""
+        self.integral = 0.0
+        self._prev = None
+        self._d = 0.0
+        self.saturated = False
+
+    def update(self, setpoint, measurement, measurement_rate=None, setpoint_rate=0.0):
+        """One controller step; returns the (clipped) output."""
+        sp, y = np.asarray(setpoint, float), np.asarray(measurement, float)
+        if not (np.all(np.isfinite(sp)) and np.all(np.isfinite(y))):
+            raise HoverlabError(f"PID got a non-finite setpoint or measurement ({sp}, {y})")
+        e = sp - y
+        if measurement_rate is not None:
+            rate = np.asarray(measurement_rate, float)
+            d_raw = (-self.kd * rate if self.derivative_on is DerivativeOn.MEASUREMENT
+                     else self.kd * (np.asarray(setpoint_rate, float) - rate))
+        elif self._prev is None:
+            d_raw = np.zeros_like(e)
+        else:
+            prev_sp, prev_y = self._prev
+            d_raw = (-self.kd * (y - prev_y) / self.dt if self.derivative_on is DerivativeOn.MEASUREMENT
+                     else self.kd * ((sp - y) - (prev_sp - prev_y)) / self.dt)
+        self._prev = (sp, y)
+        alpha = self.derivative_tau / (self.derivative_tau + self.dt)
+        self._d = alpha * self._d + (1 - alpha) * d_raw
+        u_free = self.kp * e + self.integral + self._d
+        u = np.clip(u_free, self.u_min, self.u_max)
+        increment = self.ki * e * self.dt
+        if self.anti_windup is AntiWindup.CLAMP:
+            pushing_out = ((u_free > self.u_max) & (increment > 0)) | ((u_free < self.u_min) & (increment < 0))
+            increment = np.where(pushing_out, 0.0, increment)
+        elif self.anti_windup is AntiWindup.BACK_CALCULATION:
+            increment = increment + self.kb * (u - u_free) * self.dt
+        self.integral = self.integral + increment
+        self.saturated = np.any(u != u_free)
+        return u
+
+    def as_controller(self, setpoint, measured: int = 0, rate: int | None = None, u_offset=0.0):
+        """A ``(t, x) -> u`` callable for :func:`hoverlab.sim.simulate`, reading state ``x[measured]``
+        (and its rate ``x[rate]``); ``setpoint`` may be a number or a function of time."""
+        sp = setpoint if callable(setpoint) else (lambda t: setpoint)
+        self.reset()
+
+        def control(t, x):
+            x = np.asarray(x)
+            r = None if rate is None else x[..., rate]
+            return np.asarray(np.asarray(u_offset) + self.update(sp(t), x[..., measured], r))[..., None]
+
+        control.reset = self.reset
+        return control
