@@ -37,7 +37,7 @@ def modes(A) -> list[Mode]:
     out = []
     for lam in sorted(eig, key=lambda z: (abs(z.real), abs(z.imag))):
         wn = abs(lam)
-        zeta = -lam.real / wn if wn > 0 else np.nan
+        zeta = -lam.real / wn + 0.0 if wn > 0 else np.nan  # + 0.0: no '-0'
         tau = -1.0 / lam.real if lam.real != 0 else np.inf
         out.append(Mode(complex(lam), float(wn), float(zeta), float(tau)))
     return out

@@ -59,7 +59,16 @@ def step_metrics(t, y, final: float | None = None, reference: float | None = Non
     # work with a rising response from 0 to 1
     s = (y - y0) / size
     k_peak = int(np.argmax(s))
-    overshoot = max(0.0, (s[k_peak] - 1.0) * 100.0)
+    s_peak, t_peak = float(s[k_peak]), float(t[k_peak])
+    if 0 < k_peak < len(t) - 1 and np.allclose(np.diff(t[k_peak - 1:k_peak + 2]), t[k_peak] - t[k_peak - 1]):
+        # the sampled maximum misses the true peak by up to half a step: fit a parabola through it
+        a, b, c = s[k_peak - 1], s[k_peak], s[k_peak + 1]
+        curv = a - 2 * b + c
+        if curv < 0:
+            shift = 0.5 * (a - c) / curv
+            s_peak = float(b - 0.25 * (a - c) * shift)
+            t_peak = float(t[k_peak] + shift * (t[k_peak] - t[k_peak - 1]))
+    overshoot = max(0.0, (s_peak - 1.0) * 100.0)
     t10 = _crossing(t, s, 0.1)
     t90 = _crossing(t, s, 0.9)
     outside = np.nonzero(np.abs(s - 1.0) > band)[0]
@@ -73,7 +82,7 @@ def step_metrics(t, y, final: float | None = None, reference: float | None = Non
         e0, e1 = abs(s[k] - 1) - band, abs(s[k + 1] - 1) - band
         settling = float(t[k] + e0 / (e0 - e1) * (t[k + 1] - t[k]))
     sse = np.nan if reference is None else float(reference - yf)
-    return StepMetrics(yf, float(overshoot), float(t90 - t10), settling, float(y[k_peak]), float(t[k_peak]),
+    return StepMetrics(yf, float(overshoot), float(t90 - t10), settling, y0 + s_peak * size, t_peak,
                        sse, bool(np.isfinite(settling)))
 
 
@@ -116,8 +125,10 @@ def step_response(A, B, C=None, D=None, input_index: int = 0, output_index: int 
             ys[k + 1] = (C @ x)[0, 0] + D
         t = dt * np.arange(points + 1)
         if not stable:
-            metrics = step_metrics(t, ys, final=ys[-1] if ys[-1] != 0 else 1.0, band=band)
-            metrics = StepMetrics(**{**metrics.as_dict(), "settling_time": np.inf, "settled": False})
+            # no final value exists: only the peak is meaningful
+            k = int(np.argmax(np.abs(ys)))
+            nan = float("nan")
+            metrics = StepMetrics(nan, nan, nan, np.inf, float(ys[k]), float(t[k]), nan, False)
             return StepResponse(t, ys, metrics, doublings)
         metrics = step_metrics(t, ys, final=final, band=band, reference=1.0)
         if metrics.settled and metrics.settling_time <= 0.5 * T or doublings >= max_doublings:

@@ -4,4 +4,5 @@ from ._actuator import ActuatorDemand as ActuatorDemand, ActuatorLimitWarning as
 from ._actuator import actuator_demand as actuator_demand
 from ._feedback import OpenLoop as OpenLoop, StateFeedback as StateFeedback
 from ._lqr import LQRResult as LQRResult, bryson as bryson, lqr as lqr, quadratic_cost as quadratic_cost
+from ._lqr import sampled_data_weights as sampled_data_weights
 from ._pid import PID as PID, AntiWindup as AntiWindup, DerivativeOn as DerivativeOn

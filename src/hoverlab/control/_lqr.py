@@ -9,7 +9,6 @@ import scipy.linalg
 
 from .._validate import HoverlabError, as_matrix, as_vector, positive, symmetric_psd
 from ..analysis import controllability, observability
-from ..sim import c2d
 
 
 @dataclass(frozen=True)
@@ -53,7 +52,8 @@ def _check_lqr_inputs(A, B, Q, R):
         lam = [f"{z.real:.4g}{z.imag:+.4g}j" for z in ctrb.uncontrollable_eigenvalues if z.real >= -1e-9]
         raise HoverlabError(f"(A, B) is not stabilizable: the modes {', '.join(lam)} 1/s are not stable and the "
                             f"input cannot move them, so no gain K makes A - B K stable")
-    obs = observability(A, scipy.linalg.sqrtm(Q).real)
+    w, V = np.linalg.eigh(Q)
+    obs = observability(A, np.sqrt(np.clip(w, 0, None))[:, None] * V.T)  # C with C'C = Q
     hidden = [z for z in obs.uncontrollable_eigenvalues if abs(z.real) <= 1e-9]
     if hidden:
         lam = ", ".join(f"{z.real:.3g}{z.imag:+.3g}j" for z in hidden)
@@ -66,8 +66,9 @@ def lqr(A, B, Q, R, dt: float | None = None) -> LQRResult:
     """Linear-quadratic regulator for ``x_dot = A x + B u``.
 
     Continuous (``dt=None``): solves ``A'P + PA - PBR^-1B'P + Q = 0`` and ``K = R^-1 B' P``.
-    Discrete (``dt`` in s): ZOH-discretizes the plant and solves the DARE with weights ``Q dt``,
-    ``R dt``, so ``x0' P x0`` approximates the same integral cost and ``K -> K_continuous`` as dt -> 0.
+    Discrete (``dt`` in s): the sampled-data LQR. The plant is ZOH-discretized and the integral cost
+    over each held step is computed exactly (Van Loan), so ``x0' P x0`` is the continuous cost of the
+    loop that holds ``u = -K x[k]`` for ``dt``, and ``K -> K_continuous`` as dt -> 0.
     Refuses (HoverlabError) non-square or mismatched shapes, non-symmetric or indefinite Q, R not
     positive definite, and unstabilizable (A, B).
     """
@@ -78,12 +79,30 @@ def lqr(A, B, Q, R, dt: float | None = None) -> LQRResult:
         eig = np.linalg.eigvals(A - B @ K)
     else:
         positive("dt", dt, unit="s")
-        Ad, Bd = c2d(A, B, dt)
-        Qd, Rd = Q * dt, R * dt
-        P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd)
-        K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+        Ad, Bd, Qd, Rd, Nd = sampled_data_weights(A, B, Q, R, dt)
+        P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd, s=Nd)
+        K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad + Nd.T)
         eig = np.linalg.eigvals(Ad - Bd @ K)
     return LQRResult(K, 0.5 * (P + P.T), eig, dt)
+
+
+def sampled_data_weights(A, B, Q, R, dt):
+    """ZOH plant ``(Ad, Bd)`` and the exact per-step weights ``(Qd, Rd, Nd)`` of ``integral(x'Qx + u'Ru)``
+    over one step with the input held (Van Loan, "Computing integrals involving the matrix
+    exponential", 1978)."""
+    n, m = B.shape
+    F = np.zeros((n + m, n + m))
+    F[:n, :n], F[:n, n:] = A, B
+    W0 = scipy.linalg.block_diag(Q, R)
+    big = np.zeros((2 * (n + m), 2 * (n + m)))
+    big[:n + m, :n + m] = -F.T
+    big[:n + m, n + m:] = W0
+    big[n + m:, n + m:] = F
+    E = scipy.linalg.expm(big * dt)
+    phi = E[n + m:, n + m:]
+    W = phi.T @ E[:n + m, n + m:]
+    W = 0.5 * (W + W.T)
+    return phi[:n, :n], phi[:n, n:], W[:n, :n], W[n:, n:], W[:n, n:]
 
 
 def bryson(x_max, u_max) -> tuple[np.ndarray, np.ndarray]:
@@ -92,13 +111,15 @@ def bryson(x_max, u_max) -> tuple[np.ndarray, np.ndarray]:
     Each entry is the largest acceptable deviation of that state or input in its own unit; ``inf``
     means "do not penalize" (weight 0; inputs must stay finite).
     """
-    x_max = as_vector("x_max", np.where(np.isinf(np.asarray(x_max, float)), 1e300, x_max))
-    u_max = as_vector("u_max", u_max)
-    if np.any(x_max <= 0):
-        raise HoverlabError(f"x_max must be > 0 (largest acceptable deviation of each state), got {x_max}")
-    if np.any(u_max <= 0):
-        raise HoverlabError(f"u_max must be finite and > 0 (largest acceptable input of each channel), got {u_max}")
-    q = np.where(x_max >= 1e300, 0.0, 1.0 / x_max**2)
+    x_max = np.asarray(x_max, float)
+    if x_max.ndim != 1 or np.any(np.isnan(x_max)) or np.any(x_max <= 0):
+        raise HoverlabError(f"x_max must be a vector of values > 0 (largest acceptable deviation of each state, "
+                            f"inf for none), got {x_max}")
+    u_max = np.asarray(u_max, float)
+    if u_max.ndim != 1 or not np.all(np.isfinite(u_max)) or np.any(u_max <= 0):
+        raise HoverlabError(f"u_max must be a vector of finite values > 0 (largest acceptable input of each "
+                            f"channel), got {u_max}")
+    q = 1.0 / np.square(np.where(np.isinf(x_max), 1.0, x_max)) * np.isfinite(x_max)
     return np.diag(q), np.diag(1.0 / u_max**2)
 
 

@@ -108,8 +108,8 @@ class PlanarQuadrotor(Model):
         return np.stack([x[..., 3], x[..., 4], omega, ay, az, moment / p.inertia], axis=-1)
 
     def equilibrium(self):
-        h = self.params.hover_rotor_thrust
-        return np.zeros(6), np.array([h, h], dtype=float)
+        h = np.asarray(self.params.hover_rotor_thrust, float)
+        return np.zeros(h.shape + (6,)), h[..., None] * np.ones(2)
 
     # -- mixer: rotor thrusts <-> (total thrust, moment) -------------------------------------
     def mix(self, thrust, moment):

@@ -107,6 +107,10 @@ class Quadrotor(Model):
     def u_max(self):
         return np.asarray(self.params.rotor_thrust_max, float)[..., None] * np.ones(4)
 
+    @property
+    def mixer_matrix(self) -> np.ndarray:
+        return self.params.mixer_matrix
+
     def wrench(self, u):
         """``(F, tau_x, tau_y, tau_z)`` from rotor thrusts; each of shape ``u.shape[:-1]``."""
         p = self.params
@@ -146,10 +150,10 @@ class Quadrotor(Model):
         return x
 
     def equilibrium(self):
-        x = np.zeros(13)
-        x[6] = 1.0
-        h = self.params.hover_rotor_thrust
-        return x, np.full(4, h, dtype=float)
+        h = np.asarray(self.params.hover_rotor_thrust, float)
+        x = np.zeros(h.shape + (13,))
+        x[..., 6] = 1.0
+        return x, h[..., None] * np.ones(4)
 
     # -- rotations and the error state -------------------------------------------------------
     def to_error_state(self, x, x_ref=None):

@@ -110,6 +110,7 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
                 raise DivergenceError(f"controller returned a non-finite input {u} at t = {t[k]:.4g} s", t[k], x)
             if clip:
                 u = model.clip_input(u)
+            u = np.broadcast_to(u, x.shape[:-1] + (model.nu,))
         w = None if force is None else np.asarray(force(t[k], x), float)
         x = model.project(step(method, lambda z: model.f(z, u, w), x, dt, model.velocity_mask))
         _check_finite(x, t[k + 1], divergence_bound)
