@@ -49,7 +49,8 @@ def test_discrete_lqr_tends_to_continuous():
     np.testing.assert_allclose(res.K, K_ct, rtol=1e-7, atol=1e-9)
     # to first order in dt the exact weights are Q dt and R dt
     np.testing.assert_allclose(np.diag(Qd), np.diag(Q) * 0.01, rtol=0.05)
-    np.testing.assert_allclose(np.diag(Rd), np.diag(R) * 0.01, rtol=1e-12)
+    # ... plus the state cost that a held input builds up within the step, B'QB dt^3/3
+    np.testing.assert_allclose(Rd, R * 0.01 + B.T @ Q @ B * 0.01**3 / 3, rtol=0.05)
 
 
 def test_cost_to_go_equals_simulated_cost():
