@@ -63,3 +63,34 @@ def actuator_demand(K, x_max, u_ref, u_min, u_max, input_names=None, warn: bool 
     if warn and not report.feasible:
         warnings.warn(report.message(), ActuatorLimitWarning, stacklevel=2)
     return report
+
+
+def scale_input_weight(A, B, Q, R, x_max, u_ref, u_min, u_max, max_factor: float = 1e8):
+    """Smallest scaling ``rho >= 1`` of ``R`` whose LQR gain the actuators can deliver over the box
+    ``|x_i| <= x_max_i`` (bisection on log rho). Returns ``(LQRResult, rho, ActuatorDemand)``.
+
+    This is the principled fix when a gain "needs more than the motors have": pay more for input
+    until the worst-case demand fits the headroom, instead of clipping and hoping.
+    """
+    from ._lqr import lqr
+
+    def demand_at(rho):
+        res = lqr(A, B, Q, np.asarray(R, float) * rho)
+        return res, actuator_demand(res.K, x_max, u_ref, u_min, u_max, warn=False)
+
+    res, rep = demand_at(1.0)
+    if rep.feasible:
+        return res, 1.0, rep
+    lo, hi = 0.0, np.log10(max_factor)
+    res_hi, rep_hi = demand_at(10**hi)
+    if not rep_hi.feasible:
+        raise HoverlabError(f"even R x {max_factor:g} asks too much of the actuators ({rep_hi.message()}); the "
+                            f"region x_max is larger than the motors can correct linearly")
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        res_mid, rep_mid = demand_at(10**mid)
+        if rep_mid.feasible:
+            hi, res_hi, rep_hi = mid, res_mid, rep_mid
+        else:
+            lo = mid
+    return res_hi, float(10**hi), rep_hi

@@ -10,7 +10,8 @@ ARM = 0.046
 #: m, rotor drag torque per unit thrust, k_M / k_F (Förster 2015, sec. 3.3).
 TORQUE_PER_THRUST = 0.005964
 #: N, maximum thrust of one motor: Bitcraze quotes ~60 g of total thrust for the 7x16 mm motors
-#: (Crazyflie 2.1 datasheet), i.e. 0.147 N per motor; thrust-to-weight about 2.2.
+#: (Crazyflie 2.1 datasheet), i.e. 0.147 N per motor; thrust-to-weight about 2.2. Förster's PWM
+#: curve (hoverlab.crazyflie.PWM_TO_THRUST) gives 0.160 N at full PWM on a full battery.
 ROTOR_THRUST_MAX = 0.147
 #: m/s^2, standard gravity.
 GRAVITY = 9.81

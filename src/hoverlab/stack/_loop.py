@@ -1,0 +1,168 @@
+"""The multi-rate loop of Lecture 1: blocks at their own rates on integer ticks of the plant step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validate import DivergenceError, HoverlabError, choice, positive
+from ..models import Model
+from ..sim import Method, step
+from .._block import Block
+
+
+@dataclass
+class Series:
+    """A logged signal: the times (s) its block wrote it, the values, and entry names and units."""
+
+    t: list = field(default_factory=list)
+    values: list = field(default_factory=list)
+    names: tuple[str, ...] = ()
+    units: tuple[str, ...] = ()
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.t), np.asarray(self.values)
+
+
+class FlightLog:
+    """Every block's outputs over time, plus which block ran at which tick."""
+
+    def __init__(self):
+        self.series: dict[str, Series] = {}
+        self.ticks: dict[str, list[int]] = {}
+        self.dt = None
+
+    def record(self, signal, t, value, names=(), units=()):
+        s = self.series.setdefault(signal, Series(names=tuple(names), units=tuple(units)))
+        s.t.append(t)
+        s.values.append(np.array(value, float, copy=True))
+
+    def __getitem__(self, signal) -> tuple[np.ndarray, np.ndarray]:
+        if signal not in self.series:
+            raise KeyError(f"no signal {signal!r} in the log; logged: {', '.join(self.series)}")
+        return self.series[signal].arrays()
+
+    def entry(self, signal: str, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """One named entry of a signal, e.g. ``log.entry("x", "z")``."""
+        t, v = self[signal]
+        return t, v[..., self.series[signal].names.index(name)]
+
+    def to_npz(self, path):
+        """Save as ``.npz``: ``<signal>/t``, ``<signal>/values``, ``<signal>/names``, ``<signal>/units``."""
+        data = {}
+        for k, s in self.series.items():
+            t, v = s.arrays()
+            data[f"{k}/t"], data[f"{k}/values"] = t, v
+            data[f"{k}/names"], data[f"{k}/units"] = np.array(s.names), np.array(s.units)
+        for k, ticks in self.ticks.items():
+            data[f"ticks/{k}"] = np.asarray(ticks)
+        np.savez(path, **data)
+
+    def to_csv(self, folder):
+        """One CSV per signal (first column t in s; headers carry the units). Batched runs write the first
+        vehicle only."""
+        import pathlib
+
+        folder = pathlib.Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        written = []
+        for k, s in self.series.items():
+            t, v = s.arrays()
+            v = v.reshape(len(t), -1, v.shape[-1])[:, 0] if v.ndim > 2 else v.reshape(len(t), -1)
+            names = s.names or tuple(f"{k}{i}" for i in range(v.shape[-1]))
+            units = s.units or ("",) * len(names)
+            header = ",".join(["t [s]"] + [f"{n} [{u}]" for n, u in zip(names, units)])
+            path = folder / f"{k}.csv"
+            np.savetxt(path, np.column_stack([t, v]), delimiter=",", header=header, comments="")
+            written.append(path)
+        return written
+
+
+def tilt(model: Model, x: np.ndarray) -> np.ndarray:
+    """Angle between the body's thrust axis and the world vertical, rad (quadrotors)."""
+    if model.nx == 6:
+        return np.abs(x[..., 2])
+    qx, qy = x[..., 7], x[..., 8]
+    return np.arccos(np.clip(1 - 2 * (qx * qx + qy * qy), -1.0, 1.0))
+
+
+class FlightLoop:
+    """Runs a plant at ``plant_rate_hz`` and each block at its own rate, which must divide it.
+
+    Blocks run in list order at each tick where they are due; the plant then integrates one step
+    with the bus's ``"u"`` (rotor thrusts, N) and ``"f_ext"`` (world force, N). Set
+    ``max_tilt`` (rad) is the flight envelope of a quadrotor: past it the vehicle has flipped and the
+    run stops with :class:`~hoverlab.DivergenceError`, as it does for non-finite states or states
+    beyond ``divergence_bound``.
+    """
+
+    def __init__(self, plant: Model, blocks: list[Block], plant_rate_hz: float = 1000.0,
+                 method: Method | str = "rk4", divergence_bound: float = 1e4, max_tilt: float | None = None):
+        self.plant = plant
+        self.blocks = list(blocks)
+        self.plant_rate_hz = positive("plant_rate_hz", plant_rate_hz, unit="Hz")
+        self.dt = 1.0 / plant_rate_hz
+        self.method = choice("method", method, Method)
+        self.divergence_bound = divergence_bound
+        self.max_tilt = None if max_tilt is None else positive("max_tilt", max_tilt, unit="rad")
+        self.every = {}
+        names = [b.name for b in self.blocks]
+        if len(set(names)) != len(names):
+            raise HoverlabError(f"block names must be unique, got {names}")
+        for b in self.blocks:
+            positive(f"{b.name}.rate_hz", b.rate_hz, unit="Hz")
+            ratio = plant_rate_hz / b.rate_hz
+            if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+                divisors = [plant_rate_hz / k for k in range(1, 51) if abs(plant_rate_hz / k - round(plant_rate_hz / k)) < 1e-9][:8]
+                raise HoverlabError(f"block {b.name!r} runs at {b.rate_hz:g} Hz, which does not divide the plant rate "
+                                    f"{plant_rate_hz:g} Hz; use a rate like {', '.join(f'{d:g}' for d in divisors)} Hz")
+            self.every[b.name] = int(round(ratio))
+
+    def _check_envelope(self, t, x):
+        if self.max_tilt is None:
+            return
+        tilts = tilt(self.plant, x)
+        if np.any(tilts > self.max_tilt):
+            raise DivergenceError(f"the vehicle left its flight envelope at t = {t:.4g} s: tilt "
+                                  f"{np.max(tilts):.3g} rad > max_tilt = {self.max_tilt:.3g} rad (it flipped); "
+                                  f"state {np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)}",
+                                  t, x)
+
+    def run(self, x0, T: float, seed: int | np.random.Generator | None = 0) -> FlightLog:
+        """Fly from ``x0`` (``(nx,)`` or ``(N, nx)``) for ``T`` seconds; returns the :class:`FlightLog`."""
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        x = self.plant.check_state(x0).astype(float).copy()
+        positive("T", T, unit="s")
+        steps = int(np.ceil(T / self.dt - 1e-9))
+        _, u_eq = self.plant.equilibrium()
+        bus = {"x": x, "u": np.broadcast_to(u_eq, x.shape[:-1] + (self.plant.nu,)).copy(),
+               "f_ext": None, "batch_shape": x.shape[:-1]}
+        log = FlightLog()
+        log.dt = self.dt
+        for b in self.blocks:
+            bus.update(b.reset(bus, rng))
+            log.ticks[b.name] = []
+        state_names, state_units = self.plant.state.names, self.plant.state.units
+        for k in range(steps):
+            t = k * self.dt
+            for b in self.blocks:
+                if k % self.every[b.name] == 0:
+                    out = b.update(t, bus)
+                    for key, value in out.items():
+                        names, units = b.outputs.get(key, ((), ()))
+                        log.record(key, t, value, names, units)
+                    bus.update(out)
+                    log.ticks[b.name].append(k)
+            log.record("x", t, bus["x"], state_names, state_units)
+            u, w = bus["u"], bus["f_ext"]
+            x = self.plant.project(step(self.method, lambda z: self.plant.f(z, u, w), bus["x"], self.dt,
+                                        self.plant.velocity_mask))
+            if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > self.divergence_bound:
+                raise DivergenceError(f"the closed loop diverged at t = {t + self.dt:.4g} s: state "
+                                      f"{np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)} "
+                                      f"left the region |x| <= {self.divergence_bound:g}", t + self.dt, x)
+            self._check_envelope(t + self.dt, x)
+            bus["x"] = x
+        log.record("x", steps * self.dt, bus["x"], state_names, state_units)
+        return log
