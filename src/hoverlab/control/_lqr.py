@@ -126,7 +126,9 @@ def bryson(x_max, u_max) -> tuple[np.ndarray, np.ndarray]:
 def quadratic_cost(traj, Q, R, x_ref=None, u_ref=None, error=None) -> float:
     """``integral(x'Qx + u'Ru) dt`` along a :class:`~hoverlab.sim.Trajectory`, in deviation coordinates.
 
-    The state term uses the trapezoid rule, the input term is exact for the held input. ``error(x)``
+    The state term uses the trapezoid rule; the input term uses the trapezoid rule too when the
+    trajectory records the input at every sample (``len(u) == len(t)``), else it is exact for an input
+    held over each step. ``error(x)``
     maps states to the coordinates of Q (e.g. the quadrotor's 12-D error state).
     """
     x = np.asarray(traj.x, float)
@@ -139,4 +141,6 @@ def quadratic_cost(traj, Q, R, x_ref=None, u_ref=None, error=None) -> float:
     state_term = np.einsum("...i,ij,...j->...", dx, Q, dx)
     input_term = np.einsum("...i,ij,...j->...", du, R, du)
     dt_b = dt.reshape((-1,) + (1,) * (state_term.ndim - 1))
+    if len(input_term) == len(state_term):
+        input_term = 0.5 * (input_term[1:] + input_term[:-1])
     return np.sum(0.5 * (state_term[1:] + state_term[:-1]) * dt_b + input_term * dt_b, axis=0)

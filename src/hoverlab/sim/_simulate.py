@@ -135,6 +135,28 @@ def _check_linear_feedback(model, controller, dt, method):
     check_step_stability(A - B @ K, dt, method)
 
 
+def simulate_linear(model, x0, K, T: float, dt: float) -> Trajectory:
+    """Exact response of the linear closed loop ``x_dot = (A - B K) x``, ``u = -K x`` on ``t0 + k dt``;
+    the continuous input is recorded at every sample (``len(u) == len(t)``).
+
+    For an autonomous linear system the matrix exponential is exact at any step, so this is the
+    reference against which integrators and sampled controllers are judged.
+    """
+    import scipy.linalg
+
+    K = np.asarray(K, float)
+    Acl = model.A - model.B @ K
+    x = model.check_state(x0).astype(float)
+    t = time_grid(T, dt)
+    phi = scipy.linalg.expm(Acl * dt)
+    xs = np.empty((len(t),) + x.shape)
+    xs[0] = x
+    for k in range(1, len(t)):
+        xs[k] = xs[k - 1] @ phi.T
+    us = -(xs @ K.T)
+    return Trajectory(t, xs, us, model.state.names, model.input.names, {"method": "expm", "dt": dt})
+
+
 class AdaptiveMethod(str, Enum):
     """SciPy ``solve_ivp`` methods: explicit RK45/DOP853, stiff Radau/BDF, and LSODA (switches)."""
 

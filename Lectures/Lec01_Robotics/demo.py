@@ -1,0 +1,23 @@
+"""Lecture 1 demo — Robotics là gì — bản đồ stack Sense–Think–Act.
+
+Run from anywhere: ``python Lectures/Lec01_Robotics/demo.py``. It prints the course's claims next to what
+hoverlab measures and (re)writes the figures in ``figures/`` that README.md embeds.
+"""
+
+import pathlib
+
+from hoverlab.lectures import lec01
+from hoverlab.lectures import claims_table
+
+FIGURES = pathlib.Path(__file__).resolve().parent / "figures"
+
+
+def main(out_dir=FIGURES):
+    result = lec01.main(out_dir)
+    print(f"Lecture 1 — {result.title}")
+    print(claims_table([result]))
+    return result
+
+
+if __name__ == "__main__":
+    main()

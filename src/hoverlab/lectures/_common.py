@@ -1,0 +1,68 @@
+"""What every lecture demo returns: its numbers, the seed's claims with verdicts, and its figures."""
+
+from __future__ import annotations
+
+import pathlib
+from dataclasses import dataclass, field
+from enum import Enum
+
+
+class Verdict(str, Enum):
+    HOLDS = "holds"
+    PARTLY = "partly"
+    FAILS = "fails"
+
+
+@dataclass
+class Claim:
+    """One printed claim of the course's demo, re-run through hoverlab."""
+
+    lecture: int
+    seed_says: str  #: the course's words (Vietnamese), quoted
+    measured: str  #: what hoverlab measured, with units
+    verdict: Verdict
+    why: str = ""  #: the explanation when it does not hold, and the corrected version
+
+    def as_dict(self):
+        return {"lecture": self.lecture, "seed_says": self.seed_says, "measured": self.measured,
+                "verdict": self.verdict.value, "why": self.why}
+
+
+@dataclass
+class LectureResult:
+    number: int
+    title: str
+    numbers: dict = field(default_factory=dict)
+    claims: list[Claim] = field(default_factory=list)
+    figures: list[pathlib.Path] = field(default_factory=list)
+
+    def as_dict(self):
+        return {"lecture": self.number, "title": self.title, "numbers": self.numbers,
+                "claims": [c.as_dict() for c in self.claims], "figures": [str(f) for f in self.figures]}
+
+
+def figure_path(out_dir, name: str) -> pathlib.Path:
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return out / name
+
+
+def pyplot():
+    """matplotlib's pyplot on the headless Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 110, "axes.grid": True, "grid.alpha": 0.3,
+                         "font.size": 9})
+    return plt
+
+
+def save(fig, path) -> pathlib.Path:
+    fig.tight_layout()
+    fig.savefig(path)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return pathlib.Path(path)

@@ -1,0 +1,231 @@
+"""Lecture 5 demo: LQR for the planar quadrotor — the seed's gain, why its simulation blows up,
+the Q/R trade-off, P as a value function, and Bryson's rule against what the motors can give."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .. import DivergenceError
+from ..analysis import linearize
+from ..control import StateFeedback, actuator_demand, bryson, lqr, quadratic_cost
+from ..models import LinearModel, PlanarQuadrotor, PlanarQuadrotorParams
+from ..control import scale_input_weight
+from ..sim import StepStabilityWarning, check_step_stability, simulate, simulate_adaptive, simulate_linear
+from . import _seed
+from ._common import Claim, LectureResult, Verdict, figure_path, pyplot, save
+
+TITLE = "LQR — gain tối ưu từ mô hình"
+X0 = np.array([1.0, -0.5, 0.0, 0.0, 0.0, 0.0])
+SEED_Q = np.diag([10, 10, 1, 1, 1, 0.1])
+SEED_R = np.diag([1.0, 0.1])
+#: largest acceptable deviations for Bryson's rule: 0.5 m, 0.5 m, 0.3 rad, 1 m/s, 1 m/s, 3 rad/s
+X_MAX = np.array([0.5, 0.5, 0.3, 1.0, 1.0, 3.0])
+
+
+def wrench_plant(model):
+    """The course's coordinates: input [dF, M] about hover, through the mixer."""
+    A, B = linearize(model)
+    return A, B @ np.linalg.inv(model.mixer_matrix)
+
+
+def wrench_limits(params):
+    """Headroom of [dF, M] about hover: dF in [-mg, 2 f_max - mg], |M| <= 2 d min(h, f_max - h)."""
+    h = params.hover_rotor_thrust
+    m_lim = 2 * params.arm * min(h, params.rotor_thrust_max - h)
+    return np.array([-params.hover_thrust, -m_lim]), np.array([2 * params.rotor_thrust_max - params.hover_thrust, m_lim])
+
+
+def main(out_dir="hoverlab-out/lec05") -> LectureResult:
+    plt = pyplot()
+    res = LectureResult(5, TITLE)
+    params = PlanarQuadrotorParams.seed()
+    model = PlanarQuadrotor(params)
+    A, Bw = wrench_plant(model)
+    seed = _seed.lec5_lqr()
+    seed_lqr = lqr(A, Bw, SEED_Q, SEED_R)
+    eig = seed_lqr.closed_loop_eigenvalues
+    fastest = eig[np.argmax(np.abs(eig.real))]
+    plant = LinearModel(A, Bw)
+    # 1. the seed's own loop: forward Euler, dt = 2 ms
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            simulate(plant, X0, StateFeedback(seed_lqr.K), T=4.0, dt=0.002, method="euler")
+            diverged_at = None
+        except DivergenceError as exc:
+            diverged_at = exc.t
+    stab = check_step_stability(A - Bw @ seed_lqr.K, 0.002, "euler", warn=False)
+    warned = any(issubclass(w.category, StepStabilityWarning) for w in caught)
+    # 2. correct continuous simulation (stiff solver) and a sampled design at 500 Hz
+    t_eval = np.linspace(0, 4, 401)
+    exact = simulate_adaptive(plant, X0, StateFeedback(seed_lqr.K), T=4.0, t_eval=t_eval, method="Radau",
+                              rtol=1e-7, atol=1e-10)
+    zoh = check_step_stability(A - Bw @ seed_lqr.K, 0.002, "rk4", warn=False)
+    dlqr = lqr(A, Bw, SEED_Q, SEED_R, dt=0.002)
+    sampled = simulate(plant, X0, StateFeedback(dlqr.K), T=4.0, dt=0.0005, control_dt=0.002, check_stability=False)
+    # 3. actuators: what the seed's weights and Bryson's ask of the motors
+    lo, hi = wrench_limits(params)
+    headroom = np.minimum(-lo, hi)
+    demand_seed = actuator_demand(seed_lqr.K, X_MAX, np.zeros(2), lo, hi, ("dF", "M"), warn=False)
+    Qb, Rb = bryson(X_MAX, headroom)
+    bryson_lqr = lqr(A, Bw, Qb, Rb)
+    demand_bryson = actuator_demand(bryson_lqr.K, X_MAX, np.zeros(2), lo, hi, ("dF", "M"), warn=False)
+    fitted_lqr, rho, demand_fitted = scale_input_weight(A, Bw, Qb, Rb, X_MAX, np.zeros(2), lo, hi)
+    # 4. P as the value function
+    rng = np.random.default_rng(5)
+    starts = rng.uniform(-1, 1, size=(12, 6)) * X_MAX
+    predicted = np.array([bryson_lqr.cost_to_go(x) for x in starts])
+    simulated = np.array([quadratic_cost(simulate_linear(plant, x, bryson_lqr.K, T=30.0, dt=1e-3), Qb, Rb)
+                          for x in starts])
+    # 5. the nonlinear vehicle with the Bryson gain on rotor thrusts (clipped to [0, f_max])
+    A_r, B_r = linearize(model)
+    x_eq, u_eq = model.equilibrium()
+    Qr, Rr = bryson(X_MAX, np.minimum(model.u_max - u_eq, u_eq - model.u_min))
+    K_rotor = lqr(A_r, B_r, Qr, Rr).K
+    nonlinear = simulate(model, x_eq + X0, StateFeedback(K_rotor, x_eq, u_eq), T=6.0, dt=1e-3)
+    linear_r = simulate(LinearModel(A_r, B_r), X0, StateFeedback(K_rotor), T=6.0, dt=1e-3)
+
+    K = seed_lqr.K
+    res.numbers = {
+        "K_seed": K.tolist(), "K_matches_scipy": float(np.max(np.abs(K - seed["K"]))),
+        "closed_loop_eigenvalues": [[z.real, z.imag] for z in eig], "fastest_eigenvalue": fastest.real,
+        "seed_euler_final": seed["final"].tolist(), "hoverlab_diverged_at_s": diverged_at, "hoverlab_warned": warned,
+        "euler_amplification": stab.amplification, "euler_max_stable_dt_s": stab.max_stable_dt,
+        "rk4_max_stable_dt_s": zoh.max_stable_dt,
+        "exact_final": exact.final.tolist(), "dlqr_500hz_final": sampled.final.tolist(),
+        "demand_ratio_seed": demand_seed.ratio.tolist(), "demand_ratio_bryson": demand_bryson.ratio.tolist(),
+        "bryson_R_scale_to_fit": rho, "demand_ratio_bryson_fitted": demand_fitted.ratio.tolist(),
+        "K_bryson": bryson_lqr.K.tolist(),
+        "value_function_max_rel_error": float(np.max(np.abs(simulated - predicted) / predicted)),
+        "nonlinear_final": nonlinear.final.tolist(),
+    }
+    res.claims = [
+        Claim(5, "Gain K = R⁻¹BᵀP (bài in ra bằng SciPy)",
+              f"hoverlab.control.lqr K = {(np.round(K, 3) + 0.0).tolist()} (max diff to SciPy {res.numbers['K_matches_scipy']:.1e})",
+              Verdict.HOLDS),
+        Claim(5, "Eig hệ kín: đều Re<0", f"all Re < 0; the fastest is {fastest.real:.4g} 1/s "
+              f"(time constant {-1 / fastest.real * 1e6:.0f} µs)", Verdict.HOLDS,
+              "Stable, but stiff: R = 0.1 on M (N*m) is almost free, so the attitude-rate mode is 70 000 1/s."),
+        Claim(5, "Sau 4s: → về gần 0 hết",
+              f"the seed's loop prints {np.array2string(seed['final'], precision=3)}; hoverlab warns "
+              f"(|1 + λ dt| = {stab.amplification:.0f} > 1) and stops at t = {diverged_at} s",
+              Verdict.FAILS,
+              f"Forward Euler with dt = 2 ms is stable only for dt < {stab.max_stable_dt * 1e6:.0f} µs here (RK4: "
+              f"{zoh.max_stable_dt * 1e6:.0f} µs). Correct versions: a stiff solver (Radau) gives |x(4 s)| = "
+              f"{np.linalg.norm(exact.final):.2e}; a discrete LQR designed for a 500 Hz controller gives "
+              f"{np.linalg.norm(sampled.final):.2e}; Bryson weights remove the stiffness altogether."),
+        Claim(5, "Kênh M (mô-men) tự động “nhìn” cả y và vy",
+              f"K[M, y] = {K[1, 0]:.3f}, K[M, vy] = {K[1, 3]:.3f}; K[dF, y] = {K[0, 0]:.1e}", Verdict.HOLDS),
+        Claim(5, "x0ᵀ P x0 chính là cost-to-go tối ưu (P là value function)",
+              f"12 random starts: max |J_sim - x0ᵀPx0| / x0ᵀPx0 = {res.numbers['value_function_max_rel_error']:.1e}",
+              Verdict.HOLDS),
+        Claim(5, "Q, R tùy hứng không gắn giới hạn vật lý (lỗi thường gặp)",
+              f"worst case over |x| <= x_max: the seed's weights ask {demand_seed.ratio[1]:.0f}x the available "
+              f"moment; Bryson's {demand_bryson.ratio.max():.2f}x; Bryson with R x {rho:.3g} "
+              f"{demand_fitted.ratio.max():.2f}x", Verdict.HOLDS,
+              "The printed gain would saturate the motors at once on a real Crazyflie. Bryson's rule ties the "
+              "weights to units and limits, but per channel: every state at its maximum together still asks "
+              "too much, so hoverlab.control.scale_input_weight raises R until the worst corner fits."),
+    ]
+
+    # figure: the blow-up and the fixes
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    x = X0.copy()
+    norms = [np.linalg.norm(x)]
+    with np.errstate(all="ignore"):
+        for _ in range(12):
+            x = x + 0.002 * (A @ x - Bw @ (K @ x))
+            norms.append(np.linalg.norm(x))
+    a1.semilogy(np.arange(len(norms)) * 2, norms, "o-", color="C3")
+    a1.set_xlabel("t [ms]")
+    a1.set_ylabel("|x|")
+    a1.set_title(f"Code của bài: Euler dt = 2 ms, |1+λdt| = {stab.amplification:.0f} mỗi bước")
+    a2.plot(exact.t, exact.state("x0"), label="y, Radau (K liên tục)")
+    a2.plot(exact.t, exact.state("x1"), label="z, Radau (K liên tục)")
+    a2.plot(sampled.t, sampled.state("x0"), "--", label="y, LQR rời rạc 500 Hz")
+    a2.plot(sampled.t, sampled.state("x1"), "--", label="z, LQR rời rạc 500 Hz")
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("[m]")
+    a2.set_title("Phiên bản đúng: về 0")
+    a2.legend(fontsize=7)
+    res.figures.append(save(fig, figure_path(out_dir, "lec05_stiff.png")))
+
+    # figure: nonlinear response with Bryson LQR
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    for name, style in (("y", "-"), ("z", "-"), ("theta", "-")):
+        a1.plot(nonlinear.t, nonlinear.state(name), style, label=f"{name} phi tuyến")
+        a1.plot(linear_r.t, linear_r.x[:, model.state.index(name)], ":", color=a1.lines[-1].get_color(),
+                label=f"{name} tuyến tính")
+    a1.set_xlabel("t [s]")
+    a1.set_title("LQR (Bryson) trên quadrotor phẳng, x0 = [1, -0.5, 0, …]")
+    a1.legend(fontsize=7, ncol=2)
+    a2.plot(nonlinear.t[:-1], nonlinear.input("F1"), label="F1")
+    a2.plot(nonlinear.t[:-1], nonlinear.input("F2"), label="F2")
+    a2.axhline(params.rotor_thrust_max, color="k", ls="--", lw=0.8, label="f_max")
+    a2.set_xlabel("t [s]")
+    a2.set_ylabel("[N]")
+    a2.set_title("Lực đẩy rotor (đã cắt theo giới hạn)")
+    a2.legend(fontsize=7)
+    res.figures.append(save(fig, figure_path(out_dir, "lec05_lqr_response.png")))
+
+    # figure: Q/R trade-off
+    rhos = np.logspace(-3, 3, 13)
+    effort, tracking, peak = [], [], []
+    for scale in rhos:
+        r = lqr(A, Bw, Qb, Rb * scale)
+        tr = simulate_linear(plant, X0 * 0.5, r.K, T=20.0, dt=2e-3)
+        effort.append(quadratic_cost(tr, np.zeros((6, 6)), Rb))
+        tracking.append(quadratic_cost(tr, Qb, np.zeros((2, 2))))
+        peak.append(float(np.max(np.abs(tr.u[:, 1])) / headroom[1]))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    a1.semilogx(effort, tracking, "o-")
+    for scale, e, tk in zip(rhos[::3], effort[::3], tracking[::3]):
+        a1.annotate(f"R×{scale:g}", (e, tk), fontsize=7, textcoords="offset points", xytext=(4, 4))
+    a1.set_xlabel("năng lượng ∫uᵀR_b u dt")
+    a1.set_ylabel("bám ∫xᵀQ_b x dt")
+    a1.set_title("Đánh đổi Q/R: R lớn → êm nhưng bám kém")
+    a2.semilogx(rhos, peak, "o-")
+    a2.axhline(1.0, color="C3", ls="--", label="giới hạn mô-men")
+    a2.set_xlabel("hệ số nhân R")
+    a2.set_ylabel("|M| lớn nhất / headroom")
+    a2.legend()
+    a2.set_title("R nhỏ → chạm giới hạn motor")
+    res.figures.append(save(fig, figure_path(out_dir, "lec05_tradeoff.png")))
+
+    # figure: gain heat maps
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.2))
+    for ax, gain, title in ((axes[0], K, "K của bài (Q, R tùy chọn)"), (axes[1], bryson_lqr.K, "K theo Bryson")):
+        gain = np.where(np.abs(gain) < 1e-9 * np.abs(gain).max(), 0.0, gain)  # round-off of exact zeros
+        scaled = np.abs(gain) * X_MAX / headroom[:, None]  # input used by each state at its maximum
+        im = ax.imshow(np.log10(scaled + 1e-12), cmap="viridis", vmin=-4, vmax=3, aspect="auto")
+        ax.set_xticks(range(6), model.state.names)
+        ax.set_yticks(range(2), ["ΔF", "M"])
+        ax.grid(False)
+        for (i, j), v in np.ndenumerate(gain):
+            ax.text(j, i, f"{v:.3g}", ha="center", va="center", color="w", fontsize=8)
+        ax.set_title(title)
+        fig.colorbar(im, ax=ax, label="log10 |K|·x_max / headroom")
+    res.figures.append(save(fig, figure_path(out_dir, "lec05_gain_heatmap.png")))
+
+    # figure: value function and Bryson vs arbitrary weights
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    a1.plot(predicted, simulated, "o")
+    lim = [0, max(predicted.max(), simulated.max()) * 1.05]
+    a1.plot(lim, lim, "k--", lw=0.8)
+    a1.set_xlabel("x0ᵀ P x0 (dự đoán)")
+    a1.set_ylabel("cost mô phỏng ∫(xᵀQx + uᵀRu) dt")
+    a1.set_title("P là value function")
+    idx = np.arange(2)
+    a2.bar(idx - 0.27, demand_seed.ratio, 0.27, label="Q, R của bài")
+    a2.bar(idx, demand_bryson.ratio, 0.27, label="Bryson")
+    a2.bar(idx + 0.27, demand_fitted.ratio, 0.27, label=f"Bryson, R×{rho:.2g}")
+    a2.set_yscale("log")
+    a2.axhline(1.0, color="C3", ls="--")
+    a2.set_xticks(idx, ["ΔF", "M"])
+    a2.set_ylabel("yêu cầu xấu nhất / khả năng motor")
+    a2.set_title("Gain đòi motor bao nhiêu (|x| ≤ x_max)")
+    a2.legend()
+    res.figures.append(save(fig, figure_path(out_dir, "lec05_bryson.png")))
+    return res
