@@ -78,6 +78,9 @@ class PositionController(Block):
                          np.clip(roll, -self.tilt_max, self.tilt_max),
                          np.clip(pitch, -self.tilt_max, self.tilt_max), np.broadcast_to(yaw, thrust.shape)], axis=-1)
 
+    def reset_indices(self, idx):
+        self.pid.reset_indices(idx)
+
     def update(self, t, bus):
         x = bus["x_hat"]
         wp = np.asarray(bus["waypoint"], float)
@@ -120,6 +123,9 @@ class AttitudeController(Block):
         hover = np.zeros(shape + (n,))
         hover[..., 0] = self.p.hover_thrust
         return {"wrench_cmd": hover}
+
+    def reset_indices(self, idx):
+        self.rate_pid.reset_indices(idx)
 
     def update(self, t, bus):
         x, sp = bus["x_hat"], bus["attitude_sp"]
@@ -178,18 +184,22 @@ class Mixer(Block):
 
 class Actuator(Block):
     """The motors: rotor thrust follows the command through a first-order lag ``motor_tau`` (s; 0 for
-    none), exactly discretized, and saturates at the true vehicle's limits ``[0, f_max]``."""
+    none), exactly discretized, and saturates at the true vehicle's limits ``[0, f_max]``.
+
+    ``gain`` (scalar or one per vehicle) is the true thrust per commanded thrust: 0.9 is a motor (or a
+    battery) 10 % weaker than the controller believes."""
 
     name = "actuator"
 
-    def __init__(self, plant, rate_hz: float = 1000.0, motor_tau: float = 0.0):
+    def __init__(self, plant, rate_hz: float = 1000.0, motor_tau: float = 0.0, gain=1.0):
         self.plant = plant
         self.rate_hz = rate_hz
         self.motor_tau = positive("motor_tau", motor_tau, unit="s", allow_zero=True)
+        self.gain = np.asarray(positive("gain", gain), float)
         self.outputs = {"u": (plant.input.names, ("N",) * plant.nu)}
 
     def update(self, t, bus):
-        cmd = self.plant.clip_input(bus["rotor_cmd"])
+        cmd = self.plant.clip_input(np.asarray(self.gain)[..., None] * bus["rotor_cmd"])
         if self.motor_tau == 0:
             return {"u": cmd}
         a = 1.0 - np.exp(-1.0 / (self.rate_hz * self.motor_tau))

@@ -60,6 +60,16 @@ class PID:
         self._d = 0.0
         self.saturated = False
 
+    def reset_indices(self, idx):
+        """Forget the integral and derivative state of some channels or vehicles (leading index)."""
+        if np.ndim(self.integral):
+            self.integral = np.array(self.integral, float)
+            self.integral[idx] = 0.0
+        if np.ndim(self._d):
+            self._d = np.array(self._d, float)
+            self._d[idx] = 0.0
+        self._prev = None
+
     def update(self, setpoint, measurement, measurement_rate=None, setpoint_rate=0.0):
         """One controller step; returns the (clipped) output."""
         sp, y = np.asarray(setpoint, float), np.asarray(measurement, float)

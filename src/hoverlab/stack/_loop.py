@@ -129,40 +129,55 @@ class FlightLoop:
                                   f"state {np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)}",
                                   t, x)
 
-    def run(self, x0, T: float, seed: int | np.random.Generator | None = 0) -> FlightLog:
-        """Fly from ``x0`` (``(nx,)`` or ``(N, nx)``) for ``T`` seconds; returns the :class:`FlightLog`."""
+    def start(self, x0, seed: int | np.random.Generator | None = 0, log: bool = True) -> dict:
+        """Reset every block and put the plant at ``x0``; returns the bus. Use :meth:`advance` to step."""
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         x = self.plant.check_state(x0).astype(float).copy()
-        positive("T", T, unit="s")
-        steps = int(np.ceil(T / self.dt - 1e-9))
         _, u_eq = self.plant.equilibrium()
-        bus = {"x": x, "u": np.broadcast_to(u_eq, x.shape[:-1] + (self.plant.nu,)).copy(),
-               "f_ext": None, "batch_shape": x.shape[:-1]}
-        log = FlightLog()
-        log.dt = self.dt
+        self.bus = {"x": x, "u": np.broadcast_to(u_eq, x.shape[:-1] + (self.plant.nu,)).copy(),
+                    "f_ext": None, "batch_shape": x.shape[:-1]}
+        self.log = FlightLog() if log else None
+        if self.log is not None:
+            self.log.dt = self.dt
+        self.k = 0
         for b in self.blocks:
-            bus.update(b.reset(bus, rng))
-            log.ticks[b.name] = []
-        state_names, state_units = self.plant.state.names, self.plant.state.units
-        for k in range(steps):
+            self.bus.update(b.reset(self.bus, rng))
+            if self.log is not None:
+                self.log.ticks[b.name] = []
+        return self.bus
+
+    def advance(self, ticks: int) -> dict:
+        """Run ``ticks`` plant steps (blocks update where they are due); returns the bus."""
+        bus, log, plant = self.bus, self.log, self.plant
+        for _ in range(ticks):
+            k = self.k
             t = k * self.dt
             for b in self.blocks:
                 if k % self.every[b.name] == 0:
                     out = b.update(t, bus)
-                    for key, value in out.items():
-                        names, units = b.outputs.get(key, ((), ()))
-                        log.record(key, t, value, names, units)
+                    if log is not None:
+                        for key, value in out.items():
+                            names, units = b.outputs.get(key, ((), ()))
+                            log.record(key, t, value, names, units)
+                        log.ticks[b.name].append(k)
                     bus.update(out)
-                    log.ticks[b.name].append(k)
-            log.record("x", t, bus["x"], state_names, state_units)
+            if log is not None:
+                log.record("x", t, bus["x"], plant.state.names, plant.state.units)
             u, w = bus["u"], bus["f_ext"]
-            x = self.plant.project(step(self.method, lambda z: self.plant.f(z, u, w), bus["x"], self.dt,
-                                        self.plant.velocity_mask))
+            x = plant.project(step(self.method, lambda z: plant.f(z, u, w), bus["x"], self.dt, plant.velocity_mask))
             if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > self.divergence_bound:
                 raise DivergenceError(f"the closed loop diverged at t = {t + self.dt:.4g} s: state "
                                       f"{np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)} "
                                       f"left the region |x| <= {self.divergence_bound:g}", t + self.dt, x)
             self._check_envelope(t + self.dt, x)
             bus["x"] = x
-        log.record("x", steps * self.dt, bus["x"], state_names, state_units)
-        return log
+            self.k = k + 1
+        return bus
+
+    def run(self, x0, T: float, seed: int | np.random.Generator | None = 0) -> FlightLog:
+        """Fly from ``x0`` (``(nx,)`` or ``(N, nx)``) for ``T`` seconds; returns the :class:`FlightLog`."""
+        positive("T", T, unit="s")
+        self.start(x0, seed)
+        self.advance(int(np.ceil(T / self.dt - 1e-9)))
+        self.log.record("x", self.k * self.dt, self.bus["x"], self.plant.state.names, self.plant.state.units)
+        return self.log

@@ -1,0 +1,142 @@
+"""Baseline policies for every environment (LQR, cascaded PID) and a shared evaluation routine."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .._validate import HoverlabError
+from ..analysis import linearize
+from ..control import PositionController, lqr
+from ..control._cascade import AttitudeController, Mixer
+from ._lq import PlanarHoverLQEnv, standard_initial_states
+from ._quad_task import QuadTask
+from ._task import TILT_MAX, ActionLevel, PlanarTask
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+def _task_of(env):
+    inner = getattr(env, "unwrapped", env)
+    if isinstance(inner, PlanarHoverLQEnv):
+        return inner
+    task = getattr(inner, "task", None)
+    if task is None:
+        raise HoverlabError(f"not a hoverlab environment: {type(inner).__name__}")
+    return task
+
+
+def lqr_gain(task: PlanarTask) -> np.ndarray:
+    """The sampled-data LQR gain of a task's nominal hover linearization with the task's own Q, R."""
+    error_state = isinstance(task, QuadTask)
+    A, B = linearize(task.nominal_model, error_state=error_state)
+    return lqr(A, B, task.Q, task.R, dt=task.dt).K
+
+
+def lqr_policy(env) -> Policy:
+    """LQR about hover as a normalized-action policy ``obs -> a`` (single or batched observations).
+
+    On the linear-quadratic env it is the exact optimum. At the motor level it is ``a = -K e / du_scale``
+    with the env's own action scale; at the attitude and waypoint levels (where the stack's own loops
+    sit below the policy) use :func:`pid_policy`.
+    """
+    task = _task_of(env)
+    if isinstance(task, PlanarHoverLQEnv):
+        return task.optimal_action
+    if task.level is not ActionLevel.MOTORS:
+        raise HoverlabError(f"LQR acts on rotor thrusts; for action_level {task.level.value!r} use pid_policy(env), "
+                            f"whose cascade is the baseline at that level")
+    K = lqr_gain(task)
+    n = K.shape[1]
+
+    def policy(obs):
+        o = np.asarray(obs, float)
+        e = o[..., :n] * task.x_max[:n]
+        scale = task.u_scale[:, None] if o.ndim > 1 else task.u_scale[0]
+        return np.clip(-(e @ K.T) / scale, -1.0, 1.0)
+
+    return policy
+
+
+def pid_policy(env) -> Policy:
+    """The cascaded PID of the flight stack as a policy for any action level.
+
+    Motor level: position -> attitude -> mixer evaluated at each call (so the inner loop runs at the
+    policy rate); attitude level: the position loop's setpoint; waypoint level: the reference itself.
+    """
+    task = _task_of(env)
+    if isinstance(task, PlanarHoverLQEnv):
+        raise HoverlabError("the linear-quadratic env has no cascade; use lqr_policy(env)")
+    level = task.level
+    if level is ActionLevel.WAYPOINT:
+        return lambda obs: np.zeros(np.shape(obs)[:-1] + (task.action_dim,))
+    nominal = task.nominal_model
+    position = PositionController(nominal, rate_hz=task.control_hz)
+    attitude = AttitudeController(nominal, rate_hz=task.control_hz)
+    mixer = Mixer(nominal, rate_hz=task.control_hz)
+    three_d = isinstance(task, QuadTask)
+    state = {}
+
+    def policy(obs):
+        single = np.ndim(obs) == 1
+        obs = np.atleast_2d(np.asarray(obs, float))
+        e = obs[:, :12] * task.x_max if three_d else obs[:, :6] * task.x_max[:6]
+        x = nominal.from_error_state(e) if three_d else e
+        bus = {"x": x, "x_hat": x, "u": np.zeros((len(x), nominal.nu)), "waypoint": np.zeros((len(x), 3 if three_d else 2))}
+        if not state or state["n"] != len(x):
+            position.reset(bus, None)
+            attitude.reset(bus, None)
+            state["n"] = len(x)
+        sp = position.update(0.0, bus)["attitude_sp"]
+        if level is ActionLevel.ATTITUDE:
+            h_total = (4 if three_d else 2) * task.u_hover_cmd
+            spread = np.minimum(h_total, (4 if three_d else 2) * task.nominal.rotor_thrust_max - h_total)
+            a = np.concatenate([((sp[:, 0] - h_total) / spread)[:, None], sp[:, 1:3 if three_d else 2] / TILT_MAX]
+                               + ([sp[:, 3:4] / np.pi] if three_d else []), axis=1)
+        else:
+            bus["attitude_sp"] = sp
+            bus["wrench_cmd"] = attitude.update(0.0, bus)["wrench_cmd"]
+            rotors = mixer.update(0.0, bus)["rotor_cmd"]
+            a = (rotors - task.u_hover_cmd[:, None]) / task.u_scale[:, None]
+        a = np.clip(a, -1.0, 1.0)
+        return a[0] if single else a
+
+    return policy
+
+
+def evaluate(env, policy: Policy, initial_states=None, episodes: int = 10, seed: int = 0) -> dict:
+    """Run whole episodes; returns mean return, mean cost (integral of the quadratic cost), crash rate.
+
+    With ``initial_states`` each episode starts there (the certificate's fixed set); otherwise from
+    seeds ``seed, seed + 1, ...``. The same call evaluates learned and baseline policies alike.
+    """
+    starts = list(initial_states) if initial_states is not None else [None] * episodes
+    returns, costs, crashes = [], [], 0
+    for i, x0 in enumerate(starts):
+        obs, _ = env.reset(seed=seed + i, options=None if x0 is None else {"x0": x0})
+        if hasattr(policy, "reset"):
+            policy.reset()
+        total, cost = 0.0, 0.0
+        while True:
+            obs, r, terminated, truncated, info = env.step(policy(obs))
+            total += r
+            cost += info.get("cost", -r)
+            if terminated or truncated:
+                crashes += bool(terminated)
+                break
+        returns.append(total)
+        costs.append(cost)
+    return {"mean_return": float(np.mean(returns)), "mean_cost": float(np.mean(costs)),
+            "crash_rate": crashes / len(starts), "returns": returns, "costs": costs}
+
+
+def standard_evaluation_states(env) -> np.ndarray:
+    """The fixed evaluation starts (+-0.5 x_max along each axis and four seeded points)."""
+    task = _task_of(env)
+    x_max = task.x_max[:6] if not isinstance(task, QuadTask) else task.x_max
+    if isinstance(task, QuadTask):
+        axes = np.concatenate([np.eye(12), -np.eye(12)]) * 0.5
+        rng = np.random.default_rng(2024)
+        return np.concatenate([axes, rng.uniform(-0.5, 0.5, size=(4, 12))]) * x_max
+    return standard_initial_states(x_max)

@@ -1,0 +1,101 @@
+"""The linear-quadratic planar hover: linearized dynamics, quadratic cost, no limits — optimum known."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from .._validate import HoverlabError, positive
+from ..analysis import linearize
+from ..control import LQRResult, lqr, sampled_data_weights
+from ..models import PlanarQuadrotor, PlanarQuadrotorParams
+
+from ._task import X_MAX
+
+#: the fixed evaluation starts of the certificate, as fractions of x_max: +-0.5 along each axis,
+#: then four seeded points in the half box
+def standard_initial_states(x_max=X_MAX, seed: int = 2024) -> np.ndarray:
+    axes = np.concatenate([np.eye(6), -np.eye(6)]) * 0.5
+    rng = np.random.default_rng(seed)
+    return np.concatenate([axes, rng.uniform(-0.5, 0.5, size=(4, 6))]) * np.asarray(x_max)
+
+
+class PlanarHoverLQEnv(gym.Env):
+    """Planar hover linearized at hover, with the exact sampled-data quadratic cost and no limits.
+
+    ``x[k+1] = Ad x[k] + Bd du[k]`` (ZOH at ``control_hz``), ``du = a * action_scale`` rotor-thrust
+    deviations (N), reward ``-[x; du]' W [x; du]``: exactly ``-integral(x'Qx + du'R du) dt`` over the step
+    with Bryson's Q, R. Hence the optimal return from ``x0`` is ``-x0' P x0`` with ``P`` from
+    :meth:`optimum` (``hoverlab.control.lqr(..., dt)``), up to the tail beyond the episode.
+    Observation ``x / x_max``; never terminates, truncates at ``episode_seconds``. The action scale is
+    the planar hover env's (``min(hover, f_max - hover)`` per rotor), so a policy trained there can be
+    certified here unchanged; ``Box(-1, 1)`` is that nominal range, but as the problem has no limits,
+    any finite action is applied linearly (nothing is clipped).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, params: PlanarQuadrotorParams | None = None, control_hz: float = 100.0,
+                 episode_seconds: float = 10.0, x_max=None, init_scale: float = 0.5, action_scale: float | None = None):
+        self.params = params or PlanarQuadrotorParams.crazyflie()
+        model = PlanarQuadrotor(self.params)
+        self.dt = 1.0 / positive("control_hz", control_hz, unit="Hz")
+        self.x_max = X_MAX.copy() if x_max is None else np.asarray(x_max, float)
+        self.init_scale = init_scale
+        A, B = linearize(model)
+        h = self.params.hover_rotor_thrust
+        u_max = min(h, self.params.rotor_thrust_max - h)
+        self.action_scale = positive("action_scale", u_max if action_scale is None else action_scale, unit="N")
+        self.Q = np.diag(1.0 / self.x_max**2)
+        self.R = np.diag([1.0 / u_max**2] * 2)
+        self.A, self.B = A, B
+        self.Ad, self.Bd, Qd, Rd, Nd = sampled_data_weights(A, B, self.Q, self.R, self.dt)
+        self.W = np.block([[Qd, Nd], [Nd.T, Rd]])
+        self.max_steps = int(round(episode_seconds / self.dt))
+        if self.max_steps < 1:
+            raise HoverlabError(f"episode_seconds must cover at least one step of {self.dt:g} s")
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (6,), np.float32)
+        self.x = None
+
+    def optimum(self) -> LQRResult:
+        """The exact optimal gain and value matrix for this environment's dynamics and cost."""
+        return lqr(self.A, self.B, self.Q, self.R, dt=self.dt)
+
+    def optimal_action(self, obs) -> np.ndarray:
+        """The optimal normalized action for an observation: ``-K x / action_scale``."""
+        x = np.asarray(obs, float) * self.x_max
+        return -(x @ self.optimum().K.T) / self.action_scale
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"x0"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['x0']")
+        if "x0" in options:
+            x = np.asarray(options["x0"], float)
+            if x.shape != (6,) or not np.all(np.isfinite(x)):
+                raise ValueError(f"options['x0'] must be 6 finite numbers, got {options['x0']}")
+        else:
+            x = self.np_random.uniform(-1, 1, size=6) * self.x_max * self.init_scale
+        self.x = x.copy()
+        self.steps = 0
+        return (self.x / self.x_max).astype(np.float32), {}
+
+    def step(self, action):
+        if self.x is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = np.asarray(action, float)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a}")
+        du = a * self.action_scale
+        z = np.concatenate([self.x, du])
+        cost = float(z @ self.W @ z)
+        self.x = self.Ad @ self.x + self.Bd @ du
+        self.steps += 1
+        return (self.x / self.x_max).astype(np.float32), -cost, False, self.steps >= self.max_steps, {"cost": cost}
+
+
