@@ -9,7 +9,7 @@ import numpy as np
 
 from .._validate import HoverlabError
 from ._quad_task import QuadTask
-from ._task import ActionLevel, PlanarTask
+from ._task import OBS_BOUND, ActionLevel, PlanarTask
 
 _RESET_OPTIONS = {"x0", "randomize"}
 
@@ -37,9 +37,9 @@ class PlanarHoverEnv(gym.Env):
     policy at 10 Hz. Out-of-range actions are clipped; "hover" follows the (randomized) true vehicle unless
     ``trim="nominal"``.
 
-    **Observation** ``Box(-inf, inf, (6,))``: the error ``[y, z, theta, vy, vz, omega] - reference``
+    **Observation** ``Box(-50, 50, (6,))``: the error ``[y, z, theta, vy, vz, omega] - reference``
     divided by ``x_max`` (Bryson maxima, default 0.5 m, 0.5 m, 0.3 rad, 1 m/s, 1 m/s, 3 rad/s), world frame,
-    theta wrapped to [-pi, pi].
+    theta wrapped to [-pi, pi], clipped to +-50.
 
     **Reward** ``-integral(e'Qe + du'R du) dt`` over the step with Bryson's ``Q = diag(1/x_max^2)`` and
     ``R = diag(1/du_max^2)``, minus ``action_rate_penalty * |a - a_prev|^2``; ``crash_penalty`` when
@@ -59,7 +59,7 @@ class PlanarHoverEnv(gym.Env):
             raise HoverlabError(f"episode_seconds must be > 0, got {episode_seconds}")
         self.max_steps = int(round(episode_seconds * self.task.control_hz))
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.task.action_dim,), np.float32)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.task.obs_dim,), np.float32)
+        self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (self.task.obs_dim,), np.float32)
         self._fast = (self.level is ActionLevel.MOTORS and type(self.task) is PlanarTask
                       and self.task.reference is None)
         self._inv_x_max = 1.0 / self.task.x_max
@@ -113,8 +113,6 @@ class PlanarHoverEnv(gym.Env):
             reward -= self.task.crash_penalty
         truncated = self.steps >= self.max_steps
         obs = self.task.observe(self.x, self.t, self.np_random)[0]
-        if not np.all(np.isfinite(obs)):
-            obs = np.nan_to_num(obs, nan=0.0, posinf=1e6, neginf=-1e6).astype(np.float32)
         return obs, float(reward), terminated, truncated, self._info(cost=cost)
 
     def _fast_step(self, a):
@@ -133,9 +131,10 @@ class PlanarHoverEnv(gym.Env):
             reward -= self.task.crash_penalty
         err = x[0].copy()
         err[2] = (err[2] + math.pi) % (2 * math.pi) - math.pi
-        obs = (err * self._inv_x_max).astype(np.float32)
+        obs = err * self._inv_x_max
         if self.task.obs_noise_std > 0:
-            obs += (self.task.obs_noise_std * self.np_random.standard_normal(6)).astype(np.float32)
+            obs += self.task.obs_noise_std * self.np_random.standard_normal(6)
+        obs = np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
         return obs, float(reward), terminated, self.steps >= self.max_steps, {"cost": cost, "t": self.t}
 
     def _info(self, cost):

@@ -10,7 +10,7 @@ from ..analysis import linearize
 from ..control import LQRResult, lqr, sampled_data_weights
 from ..models import PlanarQuadrotor, PlanarQuadrotorParams
 
-from ._task import X_MAX
+from ._task import OBS_BOUND, X_MAX
 
 #: the fixed evaluation starts of the certificate, as fractions of x_max: +-0.5 along each axis,
 #: then four seeded points in the half box
@@ -55,17 +55,22 @@ class PlanarHoverLQEnv(gym.Env):
         if self.max_steps < 1:
             raise HoverlabError(f"episode_seconds must cover at least one step of {self.dt:g} s")
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (6,), np.float32)
+        self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (6,), np.float32)
         self.x = None
+        self._optimum = None
+        self._gain_normalized = None
 
     def optimum(self) -> LQRResult:
         """The exact optimal gain and value matrix for this environment's dynamics and cost."""
-        return lqr(self.A, self.B, self.Q, self.R, dt=self.dt)
+        if self._optimum is None:
+            self._optimum = lqr(self.A, self.B, self.Q, self.R, dt=self.dt)
+        return self._optimum
 
     def optimal_action(self, obs) -> np.ndarray:
         """The optimal normalized action for an observation: ``-K x / action_scale``."""
-        x = np.asarray(obs, float) * self.x_max
-        return -(x @ self.optimum().K.T) / self.action_scale
+        if self._gain_normalized is None:
+            self._gain_normalized = self.optimum().K * self.x_max / self.action_scale
+        return -(np.asarray(obs, float) @ self._gain_normalized.T)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -81,7 +86,7 @@ class PlanarHoverLQEnv(gym.Env):
             x = self.np_random.uniform(-1, 1, size=6) * self.x_max * self.init_scale
         self.x = x.copy()
         self.steps = 0
-        return (self.x / self.x_max).astype(np.float32), {}
+        return np.clip(self.x / self.x_max, -OBS_BOUND, OBS_BOUND).astype(np.float32), {}
 
     def step(self, action):
         if self.x is None:
@@ -96,6 +101,7 @@ class PlanarHoverLQEnv(gym.Env):
         cost = float(z @ self.W @ z)
         self.x = self.Ad @ self.x + self.Bd @ du
         self.steps += 1
-        return (self.x / self.x_max).astype(np.float32), -cost, False, self.steps >= self.max_steps, {"cost": cost}
+        obs = np.clip(self.x / self.x_max, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        return obs, -cost, False, self.steps >= self.max_steps, {"cost": cost}
 
 

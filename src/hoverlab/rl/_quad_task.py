@@ -6,7 +6,7 @@ import numpy as np
 
 from ..models import Quadrotor, QuadrotorParams
 from ..sim import step
-from ._task import TILT_MAX, WAYPOINT_RANGE, ActionLevel, PlanarTask
+from ._task import OBS_BOUND, TILT_MAX, WAYPOINT_RANGE, ActionLevel, PlanarTask
 
 #: Bryson maxima of the 12-D error state [p, v, r, w] (m, m/s, rad, rad/s)
 X_MAX_3D = np.array([0.5] * 3 + [1.0] * 3 + [0.3, 0.3, 0.5] + [3.0] * 3)
@@ -61,7 +61,7 @@ class QuadTask(PlanarTask):
         obs = self._error(x) / self.x_max
         if self.obs_noise_std > 0 and rng is not None:
             obs = obs + self.obs_noise_std * rng.standard_normal(obs.shape)
-        return obs.astype(np.float32)
+        return np.clip(np.nan_to_num(obs, nan=0.0), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def cost_rate(self, x, u_true, t):
         err = self._error(x)

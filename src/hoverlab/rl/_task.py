@@ -35,6 +35,8 @@ CONTROL_HZ = {ActionLevel.MOTORS: 100.0, ActionLevel.ATTITUDE: 50.0, ActionLevel
 #: for the reward and the scale of the observation
 X_MAX = np.array([0.5, 0.5, 0.3, 1.0, 1.0, 3.0])
 TILT_MAX = 0.5  # rad, attitude-level setpoint range
+#: observations are errors in units of x_max, clipped to +-OBS_BOUND (far beyond any recoverable state)
+OBS_BOUND = 50.0
 WAYPOINT_RANGE = 1.0  # m, waypoint-level offset range
 
 
@@ -179,7 +181,7 @@ class PlanarTask:
             obs = obs + self.obs_noise_std * rng.standard_normal(obs.shape)
         if self.reference is not None:
             obs = np.concatenate([obs, self.target(t)[:, 3:5] / self.x_max[3:5]], axis=1)
-        return obs.astype(np.float32)
+        return np.clip(np.nan_to_num(obs, nan=0.0), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     @property
     def obs_dim(self):

@@ -240,6 +240,9 @@ def train_lspi(kind: str = "planar_hover", config: LSPIConfig | None = None, out
     is linear (``a = W obs``) and is evaluated against LQR on the standard states after every iteration."""
     cfg = config or LSPIConfig()
     stream = stream or sys.stderr
+    if kind != "planar_hover":
+        raise HoverlabError("LSPI training is implemented for kind 'planar_hover' only; for the 3D hover its "
+                            "quadratic Q-fit breaks down once the first policies saturate the rotors (use ARS)")
     rng = np.random.default_rng(cfg.seed)
     task = (QuadTask if kind == "quad_hover" else PlanarTask)(cfg.envs, "motors")
     env = make_eval_env(kind, "motors")

@@ -10,7 +10,7 @@ from gymnasium.vector.utils import batch_space
 from .._validate import HoverlabError
 from ._envs import PlanarTrackEnv
 from ._quad_task import QuadTask
-from ._task import PlanarTask
+from ._task import OBS_BOUND, PlanarTask
 
 _TASKS = ("planar_hover", "planar_track", "quad_hover")
 
@@ -28,7 +28,7 @@ class HoverVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 64, task: str = "planar_hover", episode_seconds: float | None = None,
-                 **kwargs):
+                 max_episode_steps: int | None = None, render_mode=None, **kwargs):
         if int(num_envs) != num_envs or num_envs < 1:
             raise HoverlabError(f"num_envs must be a positive integer, got {num_envs}")
         if task not in _TASKS:
@@ -42,8 +42,12 @@ class HoverVectorEnv(VectorEnv):
         cls = QuadTask if task == "quad_hover" else PlanarTask
         self.task = cls(self.num_envs, **kwargs)
         self.max_steps = int(round((episode_seconds or 5.0) * self.task.control_hz))
+        if max_episode_steps is not None and episode_seconds is None and "action_level" not in kwargs:
+            self.max_steps = int(max_episode_steps)  # the registered limit, at the default action level
+        if render_mode is not None:
+            raise HoverlabError("HoverVectorEnv does not render; render a single environment instead")
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (self.task.action_dim,), np.float32)
-        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (self.task.obs_dim,), np.float32)
+        self.single_observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (self.task.obs_dim,), np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.x = None
