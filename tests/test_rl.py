@@ -42,10 +42,9 @@ def test_fast_path_equals_batched_reference():
     for _ in range(40):
         a = rng.uniform(-1, 1, 2)
         x_fast, u_fast, c_fast = env._fast_motor_step(a)
-        env.x = x_fast
         x, u, c = task.advance(x, a[None], 0.0, None)
-        np.testing.assert_allclose(x_fast, x, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(u_fast, u, rtol=1e-14)
+        np.testing.assert_allclose(np.array([x_fast]), x, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(np.array([u_fast]), u, rtol=1e-14)
         assert c_fast == pytest.approx(float(c[0]), rel=1e-12)
 
 
@@ -242,11 +241,11 @@ def test_rl_cli(capsys, tmp_path):
 
 
 def test_render_rgb_array():
-    for cls in (PlanarHoverEnv, QuadHoverEnv):
-        env = cls(render_mode="rgb_array")
+    for env_id, cls in (("hoverlab/PlanarHover-v0", PlanarHoverEnv), ("hoverlab/QuadHover-v0", QuadHoverEnv)):
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            check_env(env)
+            check_env(gym.make(env_id, render_mode="rgb_array").unwrapped)
+        env = cls(render_mode="rgb_array")
         env.reset(seed=0)
         img = env.render()
         assert img.shape == (240, 240, 3) and img.dtype == np.uint8 and (img < 255).any()

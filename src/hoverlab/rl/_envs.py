@@ -62,7 +62,8 @@ class PlanarHoverEnv(gym.Env):
         self.observation_space = gym.spaces.Box(-OBS_BOUND, OBS_BOUND, (self.task.obs_dim,), np.float32)
         self._fast = (self.level is ActionLevel.MOTORS and type(self.task) is PlanarTask
                       and self.task.reference is None)
-        self._inv_x_max = 1.0 / self.task.x_max
+        self._inv_x_max = (1.0 / self.task.x_max).tolist()
+        self._state = None
         self.x = None
 
     def _make_task(self, action_level, **kwargs):
@@ -91,17 +92,18 @@ class PlanarHoverEnv(gym.Env):
         self.task.start_stack(self.x, self.np_random)
         if self._fast:
             self._fast_constants()
+            self._state = None
+            self.prev_action = (0.0, 0.0)
         return self.task.observe(self.x, self.t, self.np_random)[0], self._info(cost=0.0)
 
     def step(self, action):
         if self.x is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = _check_action(action, self.action_space.shape)
         if self._fast:
-            return self._fast_step(a)
-        else:
-            x, u, cost = self.task.advance(self.x, a[None, :], self.t, self.np_random)
-            cost = float(cost[0]) if np.ndim(cost) else float(cost)
+            return self._fast_step(action)
+        a = _check_action(action, self.action_space.shape)
+        x, u, cost = self.task.advance(self.x, a[None, :], self.t, self.np_random)
+        cost = float(cost[0]) if np.ndim(cost) else float(cost)
         self.x = x
         self.t = (self.steps + 1) * self.task.dt
         self.steps += 1
@@ -115,27 +117,42 @@ class PlanarHoverEnv(gym.Env):
         obs = self.task.observe(self.x, self.t, self.np_random)[0]
         return obs, float(reward), terminated, truncated, self._info(cost=cost)
 
-    def _fast_step(self, a):
+    def _fast_step(self, action):
         """Motor-level hover step without per-call array work (same numbers as the batched path)."""
-        x, u, cost = self._fast_motor_step(a)
-        self.x, self.u = x, u
+        if getattr(action, "shape", (2,)) != (2,):
+            _check_action(action, self.action_space.shape)  # raises with the expected shape
+        try:
+            a0, a1 = action
+            a0, a1 = float(a0), float(a1)
+        except (TypeError, ValueError):
+            _check_action(action, self.action_space.shape)  # raises with the expected shape
+            raise
+        if not (math.isfinite(a0) and math.isfinite(a1)):
+            _check_action(action, self.action_space.shape)
+        a0, a1 = min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+        state, u, cost = self._fast_motor_step((a0, a1))
         self.steps += 1
         self.t = self.steps * self.task.dt
-        da = a - self.prev_action
-        reward = -cost - self.task.action_rate_penalty * float(da @ da)
-        self.prev_action = a
-        y, z, th = x[0, 0], x[0, 1], x[0, 2]
+        p0, p1 = self.prev_action
+        reward = -cost
+        if self.task.action_rate_penalty:
+            reward -= self.task.action_rate_penalty * ((a0 - p0) ** 2 + (a1 - p1) ** 2)
+        self.prev_action = (a0, a1)
+        y, z, th = state[0], state[1], state[2]
         lim = self.task.position_limit
-        terminated = bool(abs(y) > lim or abs(z) > lim or abs(th) > math.pi / 2 or not math.isfinite(y + z + th))
+        terminated = not (abs(y) <= lim and abs(z) <= lim and abs(th) <= math.pi / 2)
         if terminated:
             reward -= self.task.crash_penalty
-        err = x[0].copy()
-        err[2] = (err[2] + math.pi) % (2 * math.pi) - math.pi
-        obs = err * self._inv_x_max
+        self.x = np.array([state])
+        self.u = u
+        wrapped = (th + math.pi) % (2 * math.pi) - math.pi
+        ix = self._inv_x_max
+        obs = [state[0] * ix[0], state[1] * ix[1], wrapped * ix[2], state[3] * ix[3], state[4] * ix[4],
+               state[5] * ix[5]]
         if self.task.obs_noise_std > 0:
-            obs += self.task.obs_noise_std * self.np_random.standard_normal(6)
-        obs = np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
-        return obs, float(reward), terminated, self.steps >= self.max_steps, {"cost": cost, "t": self.t}
+            obs = (np.asarray(obs) + self.task.obs_noise_std * self.np_random.standard_normal(6)).tolist()
+        obs = np.clip(np.array(obs, np.float32), -OBS_BOUND, OBS_BOUND)
+        return obs, reward, terminated, self.steps >= self.max_steps, {"cost": cost, "t": self.t}
 
     def _info(self, cost):
         return {"cost": cost, "t": getattr(self, "t", 0.0), "state": self.x[0].copy() if self.x is not None else None}
@@ -157,6 +174,7 @@ class PlanarHoverEnv(gym.Env):
                    1.0 / task.physics_hz, task.substeps)
 
     def _fast_motor_step(self, a):
+        """One motor-level step in plain floats; returns ``(state list, (u1, u2), cost)``."""
         (m, inertia, d, g, gain, h, s, f_max_cmd, f_max, fy, fz, qd, r, hov, dt, n) = self._k
         u1 = min(max(gain * min(max(h + float(a[0]) * s, 0.0), f_max_cmd), 0.0), f_max)
         u2 = min(max(gain * min(max(h + float(a[1]) * s, 0.0), f_max_cmd), 0.0), f_max)
@@ -170,7 +188,7 @@ class PlanarHoverEnv(gym.Env):
             e = (th + pi) % (2 * pi) - pi
             return q0 * y * y + q1 * z * z + q2 * e * e + q3 * vy * vy + q4 * vz * vz + q5 * om * om + du2
 
-        y, z, th, vy, vz, om = self.x[0].tolist()
+        y, z, th, vy, vz, om = self._state if self._state is not None else self.x[0].tolist()
         cost = 0.5 * cost_rate(y, z, th, vy, vz, om) * dt
         h2, h6 = 0.5 * dt, dt / 6.0
         for k in range(n):
@@ -189,7 +207,8 @@ class PlanarHoverEnv(gym.Env):
             vz += h6 * (a1z + 2.0 * (a2z + a3z) + a4z)
             om += dt * alpha
             cost += (0.5 if k == n - 1 else 1.0) * cost_rate(y, z, th, vy, vz, om) * dt
-        return np.array([[y, z, th, vy, vz, om]]), np.array([[u1, u2]]), cost
+        self._state = [y, z, th, vy, vz, om]
+        return self._state, (u1, u2), cost
 
 
 class PlanarTrackEnv(PlanarHoverEnv):
