@@ -251,3 +251,15 @@ def test_render_rgb_array():
         assert img.shape == (240, 240, 3) and img.dtype == np.uint8 and (img < 255).any()
     with pytest.raises(HoverlabError, match="render_mode"):
         PlanarHoverEnv(render_mode="human")
+
+
+def test_stable_baselines3_models_load_and_certify(tmp_path):
+    sb3 = pytest.importorskip("stable_baselines3", reason="Stable-Baselines3 is the optional 'rl' extra")
+    model = sb3.PPO("MlpPolicy", gym.make("hoverlab/PlanarHover-v0"), n_steps=64, batch_size=32, seed=0,
+                    device="cpu")
+    model.learn(64)
+    model.save(str(tmp_path / "ppo.zip"))
+    cert = certify(load_policy(tmp_path / "ppo.zip", PlanarHoverLQEnv()))
+    assert cert.verdict in {"recovers LQR", "near-optimal cost", "suboptimal", "unstable"}
+    with pytest.raises(HoverlabError, match="trained with observations"):
+        load_policy(tmp_path / "ppo.zip", QuadHoverEnv())

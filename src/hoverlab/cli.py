@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 
@@ -164,6 +165,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"hoverlab {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        print(f"hoverlab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug in hoverlab: say so in one line, keep the traceback for HOVERLAB_DEBUG
+        if os.environ.get("HOVERLAB_DEBUG"):
+            raise
+        print(f"hoverlab {args.command}: internal error: {type(exc).__name__}: {exc} (set HOVERLAB_DEBUG=1 for "
+              f"the traceback, and please report it)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

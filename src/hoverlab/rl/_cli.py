@@ -84,11 +84,14 @@ def _cmd_train(args):
 
     out = pathlib.Path(args.out)
     if args.algo == "ppo":
-        model, path = train_ppo("planar_hover", timesteps=args.timesteps, out_dir=out, seed=args.seed)
+        model, path, history = train_ppo("planar_hover", timesteps=args.timesteps, out_dir=out, seed=args.seed,
+                                         progress=not args.json)
         from . import PlanarHoverLQEnv, load_policy
 
         cert = certify(load_policy(path, PlanarHoverLQEnv()))
-        doc = {"algo": "ppo", "policy_file": str(path), "certificate": cert.as_dict()}
+        last = history[-1] if history else (args.timesteps, None, None, None)
+        doc = {"algo": "ppo", "policy_file": str(path), "env_steps": last[0], "seconds": last[1],
+               "eval_cost": last[2], "ratio_to_lqr": last[3], "certificate": cert.as_dict()}
     else:
         target = None if args.target <= 0 else args.target
         if args.algo == "lspi":
