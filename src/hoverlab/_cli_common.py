@@ -42,11 +42,7 @@ def plant(args):
         mix = np.linalg.inv(model.mixer_matrix)
         B = B @ mix  # rotor thrusts = mix @ [F, M]
         inputs = ["dF", "M"]
-        p = model.params
-        h = p.hover_rotor_thrust
-        m_lim = 2 * p.arm * min(h, p.rotor_thrust_max - h)  # moment both rotors can give about hover
-        u_lo = np.array([-p.hover_thrust, -m_lim])
-        u_hi = np.array([2 * p.rotor_thrust_max - p.hover_thrust, m_lim])
+        u_lo, u_hi = model.wrench_limits()
     return model, A, B, names, inputs, u_lo, u_hi
 
 

@@ -30,13 +30,6 @@ def wrench_plant(model):
     return A, B @ np.linalg.inv(model.mixer_matrix)
 
 
-def wrench_limits(params):
-    """Headroom of [dF, M] about hover: dF in [-mg, 2 f_max - mg], |M| <= 2 d min(h, f_max - h)."""
-    h = params.hover_rotor_thrust
-    m_lim = 2 * params.arm * min(h, params.rotor_thrust_max - h)
-    return np.array([-params.hover_thrust, -m_lim]), np.array([2 * params.rotor_thrust_max - params.hover_thrust, m_lim])
-
-
 def main(out_dir="hoverlab-out/lec05") -> LectureResult:
     plt = pyplot()
     res = LectureResult(5, TITLE)
@@ -66,7 +59,7 @@ def main(out_dir="hoverlab-out/lec05") -> LectureResult:
     dlqr = lqr(A, Bw, SEED_Q, SEED_R, dt=0.002)
     sampled = simulate(plant, X0, StateFeedback(dlqr.K), T=4.0, dt=0.0005, control_dt=0.002, check_stability=False)
     # 3. actuators: what the seed's weights and Bryson's ask of the motors
-    lo, hi = wrench_limits(params)
+    lo, hi = model.wrench_limits()
     headroom = np.minimum(-lo, hi)
     demand_seed = actuator_demand(seed_lqr.K, X_MAX, np.zeros(2), lo, hi, ("dF", "M"), warn=False)
     Qb, Rb = bryson(X_MAX, headroom)

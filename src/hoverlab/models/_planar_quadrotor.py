@@ -123,6 +123,14 @@ class PlanarQuadrotor(Model):
         u = np.asarray(u, float)
         return np.stack([u[..., 0] + u[..., 1], (u[..., 1] - u[..., 0]) * self.params.arm], axis=-1)
 
+    def wrench_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Range of ``[dF, M]`` about hover (N, N*m) that both rotors can give within ``[0, f_max]``:
+        ``dF`` in ``[-mg, 2 f_max - mg]`` and ``|M| <= 2 d min(h, f_max - h)`` with ``h = mg/2``."""
+        p = self.params
+        h = p.hover_rotor_thrust
+        m_lim = 2 * p.arm * np.minimum(h, p.rotor_thrust_max - h)
+        return np.array([-p.hover_thrust, -m_lim]), np.array([2 * p.rotor_thrust_max - p.hover_thrust, m_lim])
+
     @property
     def mixer_matrix(self) -> np.ndarray:
         """``[F, M] = mixer_matrix @ [F1, F2]``."""

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..models import Quadrotor, QuadrotorParams
-from ..sim import step
 from ._task import OBS_BOUND, TILT_MAX, WAYPOINT_RANGE, ActionLevel, PlanarTask
 
 #: Bryson maxima of the 12-D error state [p, v, r, w] (m, m/s, rad, rad/s)
@@ -47,9 +46,6 @@ class QuadTask(PlanarTask):
         ref[:, 6] = 1.0
         return ref
 
-    def initial_states(self, rng, n):
-        return rng.uniform(-1.0, 1.0, size=(n, 12)) * self.x_max * self.init_scale
-
     def lift(self, e):
         e = np.asarray(e, float)
         return e if e.shape[-1] == 13 else self.nominal_model.from_error_state(e)
@@ -80,16 +76,3 @@ class QuadTask(PlanarTask):
             return np.stack([h_total + a[:, 0] * spread, a[:, 1] * TILT_MAX, a[:, 2] * TILT_MAX, a[:, 3] * np.pi],
                             axis=1)
         return a * WAYPOINT_RANGE
-
-    def advance(self, x, a, t, rng):
-        dt_phys = 1.0 / self.physics_hz
-        if self.level is ActionLevel.MOTORS:
-            u_true = np.clip(self.motor[:, None] * self.rotor_command(a), 0.0, self.model.u_max)
-            cost = 0.5 * self.cost_rate(x, u_true, t) * dt_phys
-            for k in range(self.substeps):
-                x = self.model.project(step("rk4", lambda z: self.model.f(z, u_true, self.f_ext), x, dt_phys))
-                cost = cost + (0.5 if k == self.substeps - 1 else 1.0) * self.cost_rate(x, u_true, t) * dt_phys  # hover: t-free
-            return x, u_true, cost
-        return super().advance(x, a, t, rng)
-
-

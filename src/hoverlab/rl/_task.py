@@ -166,7 +166,7 @@ class PlanarTask:
         return PlanarQuadrotor(self.nominal)
 
     def initial_states(self, rng, n):
-        return rng.uniform(-1.0, 1.0, size=(n, 6)) * self.x_max * self.init_scale
+        return rng.uniform(-1.0, 1.0, size=(n, self.x_max.size)) * self.x_max * self.init_scale
 
     def lift(self, x):
         """States as the plant holds them (identity here; the 3D task maps error states to quaternions)."""
@@ -238,7 +238,7 @@ class PlanarTask:
             u_true = np.clip(self.motor[:, None] * self.rotor_command(a), 0.0, self.model.u_max)
             cost = 0.5 * self.cost_rate(x, u_true, t) * dt_phys
             for k in range(self.substeps):
-                x = step("rk4", lambda z: self.model.f(z, u_true, self.f_ext), x, dt_phys)
+                x = self.model.project(step("rk4", lambda z: self.model.f(z, u_true, self.f_ext), x, dt_phys))
                 w = 0.5 if k == self.substeps - 1 else 1.0
                 cost = cost + w * self.cost_rate(x, u_true, np.asarray(t) + (k + 1) * dt_phys) * dt_phys
             return x, u_true, cost
