@@ -263,3 +263,20 @@ def test_stable_baselines3_models_load_and_certify(tmp_path):
     assert cert.verdict in {"recovers LQR", "near-optimal cost", "suboptimal", "unstable"}
     with pytest.raises(HoverlabError, match="trained with observations"):
         load_policy(tmp_path / "ppo.zip", QuadHoverEnv())
+
+
+def test_quad_fast_path_equals_batched_reference():
+    from hoverlab.rl._quad_task import QuadTask
+
+    env = QuadHoverEnv()
+    env.reset(seed=3)
+    task = QuadTask(1, "motors")
+    x = env.x.copy()
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        a = rng.uniform(-0.2, 0.2, 4)
+        obs, reward, *_ = env.step(a)
+        x, _, cost = task.advance(x, a[None], 0.0, None)
+        np.testing.assert_allclose(env.x, x, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(obs, task.observe(x, 0.0)[0], atol=1e-6)
+        assert -reward == pytest.approx(float(cost[0]), rel=1e-10)

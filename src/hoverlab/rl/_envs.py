@@ -242,3 +242,100 @@ class QuadHoverEnv(PlanarHoverEnv):
 
     def _make_task(self, action_level, **kwargs):
         return QuadTask(1, action_level, **kwargs)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = super().reset(seed=seed, options=options)
+        self._quad_fast = _QuadFastPath(self.task) if self.level is ActionLevel.MOTORS else None
+        self._qstate = self.x[0].tolist()
+        return obs, info
+
+    def step(self, action):
+        if self.x is None or self._quad_fast is None:
+            return super().step(action)
+        a = _check_action(action, self.action_space.shape)
+        state, u, cost = self._quad_fast.step(self._qstate, a)
+        self._qstate = state
+        self.x = np.array([state])
+        self.u = u
+        self.steps += 1
+        self.t = self.steps * self.task.dt
+        reward = -cost - self.task.action_rate_penalty * float(np.sum((a - self.prev_action) ** 2))
+        self.prev_action = a
+        err = self._quad_fast.error(state)
+        tilt = math.acos(min(max(1 - 2 * (state[7] ** 2 + state[8] ** 2), -1.0), 1.0))
+        lim = self.task.position_limit
+        terminated = not (max(abs(state[0]), abs(state[1]), abs(state[2])) <= lim and tilt <= math.pi / 2)
+        if terminated:
+            reward -= self.task.crash_penalty
+        obs = np.asarray(err) / self.task.x_max
+        if self.task.obs_noise_std > 0:
+            obs = obs + self.task.obs_noise_std * self.np_random.standard_normal(12)
+        obs = np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        return obs, float(reward), terminated, self.steps >= self.max_steps, {"cost": cost, "t": self.t}
+
+
+def _quad_f(s, f1, f2, f3, f4, c):
+    """The 3D rigid-body equations of :class:`hoverlab.models.Quadrotor` in plain floats."""
+    m, ixx, iyy, izz, a, kt, g, fx, fy, fz = c
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = s
+    thrust = f1 + f2 + f3 + f4
+    tx, ty, tz = a * (-f1 - f2 + f3 + f4), a * (-f1 + f2 + f3 - f4), kt * (f1 - f2 + f3 - f4)
+    acc = thrust / m
+    return (vx, vy, vz,
+            acc * 2 * (qx * qz + qw * qy) + fx / m,
+            acc * 2 * (qy * qz - qw * qx) + fy / m,
+            acc * (1 - 2 * (qx * qx + qy * qy)) - g + fz / m,
+            -0.5 * (qx * wx + qy * wy + qz * wz), 0.5 * (qw * wx + qy * wz - qz * wy),
+            0.5 * (qw * wy + qz * wx - qx * wz), 0.5 * (qw * wz + qx * wy - qy * wx),
+            (tx - (izz - iyy) * wy * wz) / ixx, (ty - (ixx - izz) * wz * wx) / iyy, (tz - (iyy - ixx) * wx * wy) / izz)
+
+
+def _rotvec(qw, qx, qy, qz):
+    if qw < 0:
+        qw, qx, qy, qz = -qw, -qx, -qy, -qz
+    s = math.sqrt(qx * qx + qy * qy + qz * qz)
+    k = 2 * math.atan2(s, qw) / s if s > 1e-8 else 2.0 + s * s / 3.0
+    return qx * k, qy * k, qz * k
+
+
+class _QuadFastPath:
+    """Motor-level 3D hover step in plain floats for the single environment (checked against the
+    batched task in the tests)."""
+
+    def __init__(self, task):
+        p = task.true
+        self.c = (_first(p.mass), _first(p.ixx), _first(p.iyy), _first(p.izz), _first(p.arm) / math.sqrt(2),
+                  _first(p.torque_per_thrust), _first(p.gravity), *(float(v) for v in task.f_ext[0]))
+        self.gain, self.h, self.s = _first(task.motor), _first(task.u_hover_cmd), _first(task.u_scale)
+        self.f_max_cmd, self.f_max = _first(task.nominal.rotor_thrust_max), float(np.max(task.model.u_max))
+        self.q = np.diag(task.Q).tolist()
+        self.r = float(task.R[0, 0])
+        self.hov = _first(task.u_hover_true)
+        self.dt = 1.0 / task.physics_hz
+        self.n = task.substeps
+
+    def error(self, s):
+        rx, ry, rz = _rotvec(s[6], s[7], s[8], s[9])
+        return (s[0], s[1], s[2], s[3], s[4], s[5], rx, ry, rz, s[10], s[11], s[12])
+
+    def step(self, s, a):
+        u = [min(max(self.gain * min(max(self.h + float(ai) * self.s, 0.0), self.f_max_cmd), 0.0), self.f_max)
+             for ai in a]
+        du2 = self.r * sum((ui - self.hov) ** 2 for ui in u)
+        q = self.q
+
+        def cost_rate(s):
+            return sum(qi * e * e for qi, e in zip(q, self.error(s))) + du2
+
+        dt, c = self.dt, self.c
+        cost = 0.5 * cost_rate(s) * dt
+        for k in range(self.n):
+            k1 = _quad_f(s, *u, c)
+            k2 = _quad_f([si + 0.5 * dt * ki for si, ki in zip(s, k1)], *u, c)
+            k3 = _quad_f([si + 0.5 * dt * ki for si, ki in zip(s, k2)], *u, c)
+            k4 = _quad_f([si + dt * ki for si, ki in zip(s, k3)], *u, c)
+            s = [si + dt / 6.0 * (a1 + 2.0 * (a2 + a3) + a4) for si, a1, a2, a3, a4 in zip(s, k1, k2, k3, k4)]
+            norm = math.sqrt(s[6] ** 2 + s[7] ** 2 + s[8] ** 2 + s[9] ** 2)
+            s[6:10] = [v / norm for v in s[6:10]]
+            cost += (0.5 if k == self.n - 1 else 1.0) * cost_rate(s) * dt
+        return s, u, cost
