@@ -267,8 +267,8 @@ def train_lspi(kind: str = "planar_hover", config: LSPIConfig | None = None, out
     cfg = config or LSPIConfig()
     stream = stream or sys.stderr
     if kind != "planar_hover":
-        raise HoverlabError("LSPI training is implemented for kind 'planar_hover' only; for the 3D hover its "
-                            "quadratic Q-fit breaks down once the first policies saturate the rotors (use ARS)")
+        raise HoverlabError("LSPI training is implemented for kind 'planar_hover' only: on the 3D hover the first "
+                            "greedy policies from the zero policy are not stabilizing and the Q-fit stalls (use ARS)")
     rng = np.random.default_rng(cfg.seed)
     task = (QuadTask if kind == "quad_hover" else PlanarTask)(cfg.envs, "motors")
     env = make_eval_env(kind, "motors")
@@ -310,13 +310,14 @@ def train_lspi(kind: str = "planar_hover", config: LSPIConfig | None = None, out
                 x, _, cost = task.advance(x, a, k * task.dt, rng)
                 result.env_steps += cfg.envs
                 nxt = task.observe(x, (k + 1) * task.dt).astype(float)
-                ok = alive & ~task.crashed(x, (k + 1) * task.dt)
+                # clipped actions break the quadratic model of Q: keep only transitions inside the limits
+                alive = alive & ~task.crashed(x, (k + 1) * task.dt)
+                ok = alive & np.all(np.abs(a) < 1.0, axis=1)
                 z = np.concatenate([obs, a, np.ones((cfg.envs, 1))], axis=1)[ok]
                 z_next = np.concatenate([nxt, np.clip(nxt @ W.T, -1, 1), np.ones((cfg.envs, 1))], axis=1)[ok]
                 feats.append(z)
                 next_feats.append(z_next)
                 costs.append(cost[ok])
-                alive = ok
                 obs = np.where(alive[:, None], nxt, 0.0)
                 x = np.where(alive[:, None], x, task.lift(np.zeros((cfg.envs, task.x_max.size))))
             phi, iu = _quadratic_features(np.concatenate(feats))
