@@ -243,13 +243,35 @@ def test_crazyflie_export(tmp_path):
     quad = Quadrotor(QuadrotorParams.crazyflie())
     A, B = linearize(quad, error_state=True)
     K = lqr(A, B, np.eye(12), np.eye(4) * 1e5).K
-    header, js = export_lqr(tmp_path / "gains", quad, K, rate_hz=500.0)
+    from hoverlab.crazyflie import cascade_gains
+
+    header, js = export_lqr(tmp_path / "gains", quad, K, rate_hz=500.0, pid_gains=cascade_gains())
     doc = json.loads(js.read_text())
     assert doc["state_order"][6] == "rx" and doc["output_units"] == ["N", "N*m", "N*m", "N*m"]
     np.testing.assert_allclose(np.array(doc["K_wrench"]), quad.mixer_matrix @ K, atol=1e-9 * np.abs(K).max())
     text = header.read_text()
     assert "controlModeForceTorque" in text and "HOVERLAB_K[4][12]" in text and "#define HOVERLAB_RATE_HZ 500" in text
+    assert "#define HOVERLAB_PID_POS_KP 10.25f" in text and doc["pid_gains"]["att_rate_hz"] == 500.0
     greedy = lqr(A, B, np.eye(12) * 100, np.eye(4)).K
     with pytest.raises(HoverlabError, match="refusing to export"):
         export_lqr(tmp_path / "bad", quad, greedy)
     export_lqr(tmp_path / "forced", quad, greedy, force=True)
+
+
+def test_crazyflie_header_compiles(tmp_path):
+    import shutil
+    import subprocess
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler on this machine")
+    quad = Quadrotor(QuadrotorParams.crazyflie())
+    A, B = linearize(quad, error_state=True)
+    header, _ = export_lqr(tmp_path / "gains", quad, lqr(A, B, np.eye(12), np.eye(4) * 1e5).K)
+    src = tmp_path / "use.c"
+    src.write_text('#include "gains.h"\n'
+                   'float out(const float e[12], int i) { float u = HOVERLAB_HOVER[i];\n'
+                   '  for (int j = 0; j < HOVERLAB_STATE_DIM; j++) u -= HOVERLAB_K[i][j] * e[j];\n'
+                   '  return u; }\n')
+    subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-c", str(src), "-o", str(tmp_path / "use.o")],
+                   check=True, cwd=tmp_path, capture_output=True)

@@ -10,7 +10,7 @@ from ._cli_common import dump_json, parse_weights
 def _cmd_export(args):
     from .analysis import linearize
     from .control import bryson, lqr, scale_input_weight
-    from .crazyflie import export_lqr
+    from .crazyflie import cascade_gains, export_lqr
     from .models import Quadrotor, QuadrotorParams
 
     model = Quadrotor(QuadrotorParams.crazyflie())
@@ -28,7 +28,8 @@ def _cmd_export(args):
         res, rho, _ = scale_input_weight(A, B, Q, R, x_max, u_eq, model.u_min, model.u_max)
     else:
         res = lqr(A, B, Q, R)
-    header, js = export_lqr(args.out, model, res.K, rate_hz=args.rate, x_max=x_max, force=args.force)
+    header, js = export_lqr(args.out, model, res.K, rate_hz=args.rate, x_max=x_max, force=args.force,
+                            pid_gains=cascade_gains())
     doc = {"header": str(header), "json": str(js), "R_scale": rho, "K": res.K,
            "closed_loop_eigenvalues": res.closed_loop_eigenvalues}
     note = f" (R scaled by {rho:.3g} so the motors can deliver the gain over x_max)" if rho > 1 else ""
