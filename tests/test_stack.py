@@ -275,3 +275,12 @@ def test_crazyflie_header_compiles(tmp_path):
                    '  return u; }\n')
     subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-c", str(src), "-o", str(tmp_path / "use.o")],
                    check=True, cwd=tmp_path, capture_output=True)
+
+
+def test_mismatched_batch_sizes_are_named():
+    three = PlanarQuadrotor(CF.replace(mass=np.array([0.027, 0.03, 0.033])))
+    with pytest.raises(HoverlabError, match="batch sizes do not match"):
+        flight_stack(three, planar()).run(np.zeros((2, 6)), 0.1)
+    wind = ConstantWind(force=np.zeros((2, 2)))
+    with pytest.raises(HoverlabError, match="ConstantWind force has shape"):
+        flight_stack(planar(), disturbances=[wind]).run(np.zeros((3, 6)), 0.1)

@@ -134,6 +134,13 @@ class FlightLoop:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         x = self.plant.check_state(x0).astype(float).copy()
         _, u_eq = self.plant.equilibrium()
+        try:
+            u0 = np.broadcast_to(u_eq, x.shape[:-1] + (self.plant.nu,))
+            self.plant.f(x, u0)
+        except ValueError:
+            raise HoverlabError(f"batch sizes do not match: x0 has batch shape {x.shape[:-1]} but the plant's "
+                                f"parameters describe {np.shape(u_eq)[:-1]} vehicles; give one state per vehicle"
+                                ) from None
         self.bus = {"x": x, "u": np.broadcast_to(u_eq, x.shape[:-1] + (self.plant.nu,)).copy(),
                     "f_ext": None, "batch_shape": x.shape[:-1]}
         self.log = FlightLog() if log else None

@@ -51,7 +51,11 @@ class ConstantWind(Disturbance):
         super().__init__(self.f.shape[-1], rate_hz)
 
     def force(self, t, bus):
-        return np.broadcast_to(self.f, bus["batch_shape"] + (self.dim,))
+        try:
+            return np.broadcast_to(self.f, bus["batch_shape"] + (self.dim,))
+        except ValueError:
+            raise HoverlabError(f"ConstantWind force has shape {self.f.shape}, which does not fit the batch of "
+                                f"{bus['batch_shape']} vehicles; give one force or one per vehicle") from None
 
 
 class Gusts(Disturbance):
