@@ -110,7 +110,7 @@ def main(out_dir="hoverlab-out/lec04") -> LectureResult:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     kds = np.linspace(0, 16, 161)
     locus = np.array([np.linalg.eigvals(closed_loop(k)[0]) for k in kds])
-    a1.plot(locus.real, locus.imag, ".", color="lightgray", ms=3, label="kd từ 0 đến 16")
+    a1.plot(locus.real.ravel(), locus.imag.ravel(), ".", color="lightgray", ms=3, label="kd từ 0 đến 16")
     for kd, name in CASES:
         eig = np.linalg.eigvals(closed_loop(kd)[0])
         a1.plot(eig.real, eig.imag, "x", ms=10, mew=2, label=f"{name} (kd = {kd:g})")
