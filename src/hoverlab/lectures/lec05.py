@@ -175,7 +175,7 @@ def main(out_dir="hoverlab-out/lec05") -> LectureResult:
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     a1.semilogx(effort, tracking, "o-")
     for scale, e, tk in zip(rhos[::3], effort[::3], tracking[::3]):
-        a1.annotate(f"R×{scale:g}", (e, tk), fontsize=7, textcoords="offset points", xytext=(4, 4))
+        a1.annotate(f"R×{scale:.3g}", (e, tk), fontsize=7, textcoords="offset points", xytext=(4, 4))
     a1.set_xlabel("năng lượng ∫uᵀR_b u dt")
     a1.set_ylabel("bám ∫xᵀQ_b x dt")
     a1.set_title("Đánh đổi Q/R: R lớn → êm nhưng bám kém")
