@@ -1,4 +1,4 @@
-"""The ``hoverlab`` command: ``tour``, ``lecture``, ``lqr``, ``analyze``, ``export``, ``rl``, ``train``."""
+"""hoverlab: dynamics, feedback control and RL for drones. Every subcommand has --help and --json."""
 
 from __future__ import annotations
 
