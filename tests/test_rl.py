@@ -83,10 +83,10 @@ def test_make_vec_and_next_step_autoreset():
 
 def test_truncation_at_the_time_limit():
     env = gym.make("hoverlab/PlanarHover-v0")
-    env.reset(seed=0, options={"x0": np.zeros(6)})
+    obs, _ = env.reset(seed=0, options={"x0": np.zeros(6)})
     policy = lqr_policy(env.unwrapped)
-    for k in range(500):
-        obs, r, term, trunc, _ = env.step(policy(obs) if k else np.zeros(2))
+    for _ in range(500):
+        obs, r, term, trunc, _ = env.step(policy(obs))
         assert not term
     assert trunc
 

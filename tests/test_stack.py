@@ -9,7 +9,7 @@ from hoverlab.control import lqr
 from hoverlab.crazyflie import export_lqr
 from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, QuadrotorParams, quat_from_euler
 from hoverlab.sensing import ComplementaryFilter, Gyro, KalmanFilter, MotionCapture
-from hoverlab.stack import FlightLoop, flight_stack, plot_flight
+from hoverlab.stack import flight_stack, plot_flight
 from hoverlab.world import ConstantWind, Gusts, Impulse
 
 CF = PlanarQuadrotorParams.crazyflie()

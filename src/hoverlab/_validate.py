@@ -55,10 +55,12 @@ def as_vector(name: str, value, size: int | None = None, *, what: str = "", batc
 def positive(name: str, value, *, unit: str = "", allow_zero: bool = False, allow_inf: bool = False):
     """Check that a scalar or array parameter is finite (or +inf if allowed) and > 0 (or >= 0)."""
     arr = np.asarray(value, dtype=float)
-    ok = not np.any(np.isnan(arr)) and (allow_inf or np.all(np.isfinite(arr))) and (np.all(arr >= 0) if allow_zero else np.all(arr > 0))
+    in_range = np.all(arr >= 0) if allow_zero else np.all(arr > 0)
+    ok = not np.any(np.isnan(arr)) and (allow_inf or np.all(np.isfinite(arr))) and in_range
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
-        raise HoverlabError(f"{name} must be {'' if allow_inf else 'finite and '}{bound}{' ' + unit if unit else ''}, got {value}")
+        finite = "" if allow_inf else "finite and "
+        raise HoverlabError(f"{name} must be {finite}{bound}{' ' + unit if unit else ''}, got {value}")
     return value
 
 

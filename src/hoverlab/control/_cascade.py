@@ -11,7 +11,7 @@ import numpy as np
 
 from .._block import Block
 from .._validate import HoverlabError, positive
-from ..models import PlanarQuadrotor, Quadrotor, quat_from_euler, quat_multiply, quat_to_euler, quat_to_rotvec
+from ..models import PlanarQuadrotor, Quadrotor, quat_from_euler, quat_multiply, quat_to_rotvec
 from ._pid import PID
 
 _PLANAR_SP = (("F", "theta"), ("N", "rad"))

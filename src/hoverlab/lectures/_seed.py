@@ -63,7 +63,7 @@ def lec4_sweep():
 def lec5_lqr():
     from scipy.linalg import solve_continuous_are
 
-    m, I, g, d = 0.03, 1.4e-5, 9.81, 0.046
+    m, I, g, d = 0.03, 1.4e-5, 9.81, 0.046  # noqa: F841 (d as in the course's listing)
     A = np.zeros((6, 6))
     A[0, 3] = A[1, 4] = A[2, 5] = 1.0
     A[3, 2] = -g

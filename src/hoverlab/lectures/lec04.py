@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis import classify, modes, step_metrics, step_response
+from ..analysis import classify, step_metrics, step_response
 from ..control import PID
 from ..models import DoubleIntegrator
 from ..sim import simulate
@@ -143,5 +143,4 @@ def main(out_dir="hoverlab-out/lec04") -> LectureResult:
     a2.set_ylabel("u [N]")
     a2.set_title("Input bão hòa")
     res.figures.append(save(fig, figure_path(out_dir, "lec04_windup.png")))
-    _ = modes  # per-mode numbers are printed by `hoverlab analyze`
     return res

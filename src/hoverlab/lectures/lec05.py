@@ -96,7 +96,8 @@ def main(out_dir="hoverlab-out/lec05") -> LectureResult:
     }
     res.claims = [
         Claim(5, "Gain K = R⁻¹BᵀP (bài in ra bằng SciPy)",
-              f"hoverlab.control.lqr K = {(np.round(K, 3) + 0.0).tolist()} (max diff to SciPy {res.numbers['K_matches_scipy']:.1e})",
+              f"hoverlab.control.lqr K = {(np.round(K, 3) + 0.0).tolist()} "
+              f"(max diff to SciPy {res.numbers['K_matches_scipy']:.1e})",
               Verdict.HOLDS),
         Claim(5, "Eig hệ kín: đều Re<0", f"all Re < 0; the fastest is {fastest.real:.4g} 1/s "
               f"(time constant {-1 / fastest.real * 1e6:.0f} µs)", Verdict.HOLDS,

@@ -63,7 +63,8 @@ def _check_finite(x, t, bound, name="state"):
     if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > bound:
         bad = ~np.all(np.isfinite(x) & (np.abs(x) <= bound), axis=-1)
         where = f" (batch entries {np.argwhere(bad).ravel()[:5].tolist()})" if np.ndim(bad) else ""
-        raise DivergenceError(f"simulation diverged at t = {t:.4g} s{where}: {name} {np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=4)} "
+        first = np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=4)
+        raise DivergenceError(f"simulation diverged at t = {t:.4g} s{where}: {name} {first} "
                               f"is not finite or exceeds {bound:g}. Check the controller's gains, the step dt "
                               f"(see hoverlab.sim.check_step_stability) and the actuator limits.", t, np.array(x))
 

@@ -114,7 +114,8 @@ class FlightLoop:
             positive(f"{b.name}.rate_hz", b.rate_hz, unit="Hz")
             ratio = plant_rate_hz / b.rate_hz
             if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-                divisors = [plant_rate_hz / k for k in range(1, 51) if abs(plant_rate_hz / k - round(plant_rate_hz / k)) < 1e-9][:8]
+                divisors = [plant_rate_hz / k for k in range(1, 51)
+                            if abs(plant_rate_hz / k - round(plant_rate_hz / k)) < 1e-9][:8]
                 raise HoverlabError(f"block {b.name!r} runs at {b.rate_hz:g} Hz, which does not divide the plant rate "
                                     f"{plant_rate_hz:g} Hz; use a rate like {', '.join(f'{d:g}' for d in divisors)} Hz")
             self.every[b.name] = int(round(ratio))
