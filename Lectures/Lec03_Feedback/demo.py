@@ -1,22 +1,13 @@
-"""Lecture 3 demo — Feedback control — vì sao cần vòng kín.
-
-Run from anywhere: ``python Lectures/Lec03_Feedback/demo.py``. It prints the course's claims next to what
-hoverlab measures and (re)writes the figures in ``figures/`` that README.md embeds.
-"""
+"""Lecture 3 demo: ``python Lectures/Lec03_Feedback/demo.py`` re-runs the course's claims through hoverlab and
+rewrites the figures in ``figures/`` that README.md embeds."""
 
 import pathlib
 
-from hoverlab.lectures import lec03
-from hoverlab.lectures import claims_table
-
-FIGURES = pathlib.Path(__file__).resolve().parent / "figures"
+from hoverlab.lectures import demo
 
 
-def main(out_dir=FIGURES):
-    result = lec03.main(out_dir)
-    print(f"Lecture 3 — {result.title}")
-    print(claims_table([result]))
-    return result
+def main(out_dir=pathlib.Path(__file__).resolve().parent / "figures"):
+    return demo(3, out_dir)
 
 
 if __name__ == "__main__":

@@ -1,22 +1,13 @@
-"""Lecture 4 demo — Ổn định & PD.
-
-Run from anywhere: ``python Lectures/Lec04_Stability_PD/demo.py``. It prints the course's claims next to what
-hoverlab measures and (re)writes the figures in ``figures/`` that README.md embeds.
-"""
+"""Lecture 4 demo: ``python Lectures/Lec04_Stability_PD/demo.py`` re-runs the course's claims through hoverlab and
+rewrites the figures in ``figures/`` that README.md embeds."""
 
 import pathlib
 
-from hoverlab.lectures import lec04
-from hoverlab.lectures import claims_table
-
-FIGURES = pathlib.Path(__file__).resolve().parent / "figures"
+from hoverlab.lectures import demo
 
 
-def main(out_dir=FIGURES):
-    result = lec04.main(out_dir)
-    print(f"Lecture 4 — {result.title}")
-    print(claims_table([result]))
-    return result
+def main(out_dir=pathlib.Path(__file__).resolve().parent / "figures"):
+    return demo(4, out_dir)
 
 
 if __name__ == "__main__":

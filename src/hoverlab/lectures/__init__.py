@@ -26,6 +26,17 @@ def run_lecture(number: int, out_dir) -> LectureResult:
     return module.main(pathlib.Path(out_dir) / LECTURES[number])
 
 
+def demo(number: int, out_dir) -> LectureResult:
+    """What each ``Lectures/LecNN_*/demo.py`` does: run lecture ``number``, write its figures straight into
+    ``out_dir``, print its claims table, and return the result."""
+    if number not in LECTURES:
+        raise ValueError(f"lecture must be one of {sorted(LECTURES)}, got {number}")
+    result = importlib.import_module(f".{LECTURES[number]}", __name__).main(pathlib.Path(out_dir))
+    print(f"Lecture {number} — {result.title}")
+    print(claims_table([result]))
+    return result
+
+
 def run_one(number: int, out: str = "hoverlab-out", as_json: bool = False) -> int:
     result = run_lecture(number, out)
     if as_json:
@@ -65,4 +76,4 @@ def tour(out: str = "hoverlab-out", as_json: bool = False, stream=None) -> int:
     return 0
 
 
-__all__ = ["Claim", "LectureResult", "Verdict", "claims_table", "run_lecture", "run_one", "tour"]
+__all__ = ["Claim", "LectureResult", "Verdict", "claims_table", "demo", "run_lecture", "run_one", "tour"]
