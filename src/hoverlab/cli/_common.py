@@ -6,9 +6,9 @@ import json
 
 import numpy as np
 
-from ._validate import HoverlabError
-from .analysis import linearize
-from .models import PlanarQuadrotor, Quadrotor, make_model
+from .._validate import HoverlabError
+from ..analysis import linearize
+from ..models import PlanarQuadrotor, Quadrotor, make_model
 
 
 def parse_weights(text: str, n: int, name: str) -> np.ndarray:
@@ -70,3 +70,13 @@ def to_jsonable(obj):
 
 def dump_json(doc) -> str:
     return json.dumps(to_jsonable(doc), indent=2)
+
+
+def add_plant_args(p, default_model: str) -> None:
+    """``--model``, ``--preset``, ``--inputs`` and ``--json``, shared by the commands that build a plant."""
+    p.add_argument("--model", default=default_model,
+                   help="double_integrator, pendulum, planar_quadrotor or quadrotor (default %(default)s)")
+    p.add_argument("--preset", default=None, help="parameter preset: crazyflie or seed (quadrotors)")
+    p.add_argument("--inputs", default="rotors", choices=["rotors", "wrench"],
+                   help="planar quadrotor input coordinates: rotor thrusts [F1, F2] or [dF, M]")
+    p.add_argument("--json", action="store_true", help="print one JSON document")

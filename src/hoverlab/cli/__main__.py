@@ -1,0 +1,7 @@
+"""``python -m hoverlab.cli``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
