@@ -22,7 +22,25 @@ def test_check_env_passes_for_every_registered_id(env_id):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped, skip_render_check=True)
-    assert env.spec.max_episode_steps == rl.ENV_IDS[env_id][2]
+    # one source of episode length: the registered TimeLimit is what the env itself does at its level
+    assert env.spec.max_episode_steps == rl.max_episode_steps(env_id) == env.unwrapped.max_steps
+
+
+@pytest.mark.parametrize("env_id", [k for k in rl.ENV_IDS if "LQ" not in k])
+def test_registered_limit_is_the_actual_truncation(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0, options={"x0": env.unwrapped.task.lift(np.zeros((1, env.unwrapped.task.n_err)))[0]})
+    a = np.zeros(env.action_space.shape)
+    for k in range(1, env.spec.max_episode_steps + 1):
+        _, _, term, trunc, _ = env.step(a)
+        assert not term and trunc == (k == env.spec.max_episode_steps)
+    with pytest.raises(gym.error.ResetNeeded):
+        env.unwrapped.step(a)
+
+
+def test_an_id_refuses_another_level_with_the_right_id():
+    with pytest.raises(HoverlabError, match="PlanarHoverAttitude-v0"):
+        gym.make("hoverlab/PlanarHover-v0", action_level="attitude")
 
 
 @pytest.mark.parametrize("level", ["attitude", "waypoint"])
@@ -32,20 +50,21 @@ def test_check_env_other_levels(level):
         check_env(PlanarHoverEnv(level), skip_render_check=True)
 
 
-def test_fast_path_equals_batched_reference():
+def test_single_env_equals_batched_task():
     env = PlanarHoverEnv("motors", randomization=DomainRandomization(wind=0.01))
     env.reset(seed=4)
     task = PlanarTask(1, "motors", randomization=DomainRandomization(wind=0.01))
     task.set_vehicles(**env.task.factors)
     x = env.x.copy()
+    task.start(x)
     rng = np.random.default_rng(0)
-    for _ in range(40):
-        a = rng.uniform(-1, 1, 2)
-        x_fast, u_fast, c_fast = env._fast_motor_step(a)
-        x, u, c = task.advance(x, a[None], 0.0, None)
-        np.testing.assert_allclose(np.array([x_fast]), x, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(np.array([u_fast]), u, rtol=1e-14)
-        assert c_fast == pytest.approx(float(c[0]), rel=1e-12)
+    for k in range(40):
+        a = rng.uniform(-0.2, 0.2, 2)
+        *_, info = env.step(a)
+        x, u, c = task.advance(x, a[None], k * task.dt)
+        np.testing.assert_allclose(env.x, x, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(env.u, u, rtol=1e-14)
+        assert info["cost"] == pytest.approx(float(c[0]), rel=1e-12)
 
 
 def test_single_and_vector_envs_agree():
@@ -228,7 +247,7 @@ def test_load_policy_errors(tmp_path):
 
 def test_rl_cli(capsys, tmp_path):
     assert cli(["rl", "envs", "--json"]) == 0
-    assert len(json.loads(capsys.readouterr().out)) == 4
+    assert len(json.loads(capsys.readouterr().out)) == len(rl.ENV_IDS)
     assert cli(["rl", "certify", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == "recovers LQR"
     assert cli(["train", "--out", str(tmp_path), "--json"]) == 0
@@ -265,18 +284,19 @@ def test_stable_baselines3_models_load_and_certify(tmp_path):
         load_policy(tmp_path / "ppo.zip", QuadHoverEnv())
 
 
-def test_quad_fast_path_equals_batched_reference():
-    from hoverlab.rl._quad_task import QuadTask
+def test_quad_single_env_equals_batched_task():
+    from hoverlab.rl import QuadTask
 
     env = QuadHoverEnv()
     env.reset(seed=3)
     task = QuadTask(1, "motors")
     x = env.x.copy()
+    task.start(x)
     rng = np.random.default_rng(0)
-    for _ in range(30):
+    for k in range(30):
         a = rng.uniform(-0.2, 0.2, 4)
         obs, reward, *_ = env.step(a)
-        x, _, cost = task.advance(x, a[None], 0.0, None)
+        x, _, cost = task.advance(x, a[None], k * task.dt)
         np.testing.assert_allclose(env.x, x, rtol=1e-11, atol=1e-13)
         np.testing.assert_allclose(obs, task.observe(x, 0.0)[0], atol=1e-6)
         assert -reward == pytest.approx(float(cost[0]), rel=1e-10)

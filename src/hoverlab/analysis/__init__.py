@@ -1,6 +1,6 @@
 """Linearization, trim, stability and modes, controllability, step metrics, linearization validity."""
 
-from ._linearize import jacobian as jacobian, linearize as linearize, trim as trim
+from ..models import jacobian as jacobian, linearize as linearize, trim as trim  # defined with the models
 from ._stability import Controllability as Controllability, Mode as Mode, StabilityClass as StabilityClass
 from ._stability import classify as classify, controllability as controllability, modes as modes
 from ._stability import observability as observability

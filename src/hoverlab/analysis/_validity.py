@@ -8,7 +8,7 @@ import numpy as np
 
 from .._validate import DivergenceError
 from ..models import LinearModel, Model
-from ._linearize import linearize
+from ..models import linearize
 
 
 @dataclass(frozen=True)
@@ -33,12 +33,22 @@ class ValidityMap:
             float(self.tilts[-1]) if not bad.size else 0.0)
 
 
+class _Gain:
+    """``u = u_ref - K (x - x_ref)``: the one law both loops of :func:`validity_map` fly (analysis does not
+    depend on ``hoverlab.control``)."""
+
+    def __init__(self, K, x_ref, u_ref):
+        self.K, self.x_ref, self.u_ref = K, x_ref, u_ref
+
+    def __call__(self, t, x):
+        return self.u_ref - (np.asarray(x) - self.x_ref) @ self.K.T
+
+
 def validity_map(model: Model, controller_gain: np.ndarray, tilts, offsets, T: float = 3.0, dt: float = 1e-3,
                  tilt_index: int = 2, offset_index: int = 0, scale=None) -> ValidityMap:
     """Run the nonlinear model and its hover linearization under the same gain ``u = u* - K dx`` from
     each start (tilt, offset) and measure how far they part. Inputs of the nonlinear loop are clipped
     to the model's limits (the linear model has none), so saturation shows as departure."""
-    from ..control import StateFeedback
     from ..sim import simulate
 
     x_eq, u_eq = model.equilibrium()
@@ -49,7 +59,7 @@ def validity_map(model: Model, controller_gain: np.ndarray, tilts, offsets, T: f
     tilts, offsets = np.asarray(tilts, float), np.asarray(offsets, float)
     err = np.full((tilts.size, offsets.size), np.nan)
     sat = np.zeros_like(err, dtype=bool)
-    nl_ctrl, lin_ctrl = StateFeedback(K, x_eq, u_eq), StateFeedback(K)
+    nl_ctrl, lin_ctrl = _Gain(K, x_eq, u_eq), _Gain(K, np.zeros(model.nx), np.zeros(model.nu))
     for i, th in enumerate(tilts):
         for j, off in enumerate(offsets):
             dx0 = np.zeros(model.nx)

@@ -11,8 +11,12 @@ import numpy as np
 
 from .._block import Block
 from .._validate import HoverlabError, positive
-from ..models import PlanarQuadrotor, Quadrotor, quat_from_euler, quat_multiply, quat_to_rotvec
-from ._pid import PID
+from ..models import PlanarQuadrotor, Quadrotor
+from ..engine import AttitudeGains, PositionGains
+from ..engine._inner import (actuate, pid_axis, planar_attitude, planar_mix, planar_thrust_attitude, quad_attitude,
+                             quad_mix, quad_thrust_attitude)
+
+_POS, _ATT = PositionGains(), AttitudeGains()
 
 _PLANAR_SP = (("F", "theta"), ("N", "rad"))
 _SP_3D = (("F", "roll", "pitch", "yaw"), ("N", "rad", "rad", "rad"))
@@ -23,63 +27,55 @@ def _wrench_names(planar):
 
 
 class PositionController(Block):
-    """Outer loop: PID on position error (derivative on the measured velocity) -> desired acceleration
-    -> collective thrust and attitude setpoint, tilt limited to ``tilt_max`` (rad).
+    """Outer loop: PID on position error (derivative on the measured velocity, clamping anti-windup) ->
+    desired acceleration -> collective thrust and attitude setpoint, tilt limited to ``tilt_max`` (rad).
 
     Reads ``x_hat`` and ``waypoint`` (planar ``[y, z]``, 3D ``[x, y, z]`` or ``[x, y, z, yaw]``); writes
-    ``attitude_sp``: planar ``[F, theta]``, 3D ``[F, roll, pitch, yaw]`` (N, rad).
-
-    Default gains place the poles of ``s^3 + kd s^2 + kp s + ki`` at ``-1`` and ``wn = 2.5 rad/s,
-    zeta = 0.8``: ``kd = 2 zeta wn + 1``, ``kp = wn^2 + 2 zeta wn``, ``ki = wn^2``.
+    ``attitude_sp``: planar ``[F, theta]``, 3D ``[F, roll, pitch, yaw]`` (N, rad). Default gains:
+    :class:`hoverlab.engine.PositionGains`. The arithmetic is the engine's (``hoverlab.engine._inner``), so the
+    stack and the compiled environments fly the same controller.
     """
 
     name = "position"
 
-    def __init__(self, model, rate_hz: float = 100.0, kp=10.25, ki=6.25, kd=5.0, tilt_max: float = 0.5):
+    def __init__(self, model, rate_hz: float = 100.0, kp=_POS.kp, ki=_POS.ki, kd=_POS.kd, tilt_max: float = _POS.tilt_max,
+                 thrust_per_accel=None):
         self.planar = isinstance(model, PlanarQuadrotor)
         if not (self.planar or isinstance(model, Quadrotor)):
             raise HoverlabError(f"PositionController needs a quadrotor model, got {model.name}")
         self.p = model.params  # nominal parameters: what the controller believes
-        self.rate_hz = rate_hz
+        self.rate_hz = positive("rate_hz", rate_hz, unit="Hz")
         self.tilt_max = positive("tilt_max", tilt_max, unit="rad")
         dim = 2 if self.planar else 3
         self.gains = tuple(np.broadcast_to(np.asarray(g, float), (dim,)).copy() for g in (kp, ki, kd))
+        #: kg: thrust per unit of desired acceleration (the nominal mass unless trimmed)
+        self.thrust_per_accel = self.p.mass if thrust_per_accel is None else thrust_per_accel
         self.outputs = {"attitude_sp": _PLANAR_SP if self.planar else _SP_3D}
         self.dim = dim
-
-    def reset(self, bus, rng):
         g = self.p.gravity
         a_lim = g * np.tan(self.tilt_max)
         n_rot = 2 if self.planar else 4
         a_up = n_rot * np.max(self.p.rotor_thrust_max) / np.min(self.p.mass) - g
-        lo = np.array([-a_lim] * (self.dim - 1) + [-g])
-        hi = np.array([a_lim] * (self.dim - 1) + [a_up])
-        kp, ki, kd = self.gains
-        self.pid = PID(kp, ki, kd, dt=1.0 / self.rate_hz, u_min=lo, u_max=hi, anti_windup="clamp")
-        return {"attitude_sp": self._setpoint(np.zeros(bus["x"].shape[:-1] + (self.dim,)), bus["x"], 0.0)}
+        self.acc_lo = np.array([-a_lim] * (dim - 1) + [-g])
+        self.acc_hi = np.array([a_lim] * (dim - 1) + [a_up])
 
-    def _setpoint(self, acc, x, yaw):
-        g, m = self.p.gravity, np.asarray(self.p.mass)
+    def reset(self, bus, rng):
+        self.integral = np.zeros(bus["x"].shape[:-1] + (self.dim,))
+        return {"attitude_sp": self._setpoint(np.zeros(bus["x"].shape[:-1] + (self.dim,)), 0.0)}
+
+    def _setpoint(self, acc, yaw):
+        p = self.p
         if self.planar:
-            ay, az = acc[..., 0], acc[..., 1] + g
-            theta = np.clip(np.arctan2(-ay, az), -self.tilt_max, self.tilt_max)
-            thrust = m * np.hypot(ay, az)
-            return np.stack([np.clip(thrust, 0, 2 * np.asarray(self.p.rotor_thrust_max)), theta], axis=-1)
-        a = acc + np.array([0.0, 0.0, 1.0]) * g
-        thrust = m * np.linalg.norm(a, axis=-1)
-        zb = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        xc = np.stack([np.cos(yaw), np.sin(yaw), 0 * np.asarray(yaw)], axis=-1) * np.ones_like(zb)
-        yb = np.cross(zb, xc)
-        yb /= np.linalg.norm(yb, axis=-1, keepdims=True)
-        xb = np.cross(yb, zb)
-        roll = np.arctan2(yb[..., 2], zb[..., 2])
-        pitch = np.arcsin(np.clip(-xb[..., 2], -1, 1))
-        return np.stack([np.clip(thrust, 0, 4 * np.asarray(self.p.rotor_thrust_max)),
-                         np.clip(roll, -self.tilt_max, self.tilt_max),
-                         np.clip(pitch, -self.tilt_max, self.tilt_max), np.broadcast_to(yaw, thrust.shape)], axis=-1)
+            thrust, theta = planar_thrust_attitude(acc[..., 0], acc[..., 1], p.gravity, self.thrust_per_accel,
+                                                   self.tilt_max, 2 * np.asarray(p.rotor_thrust_max))
+            return np.stack(np.broadcast_arrays(thrust, theta), axis=-1)
+        yaw = np.broadcast_to(np.asarray(yaw, float), acc.shape[:-1])
+        out = quad_thrust_attitude(acc[..., 0], acc[..., 1], acc[..., 2], yaw, p.gravity, self.thrust_per_accel,
+                                   self.tilt_max, 4 * np.asarray(p.rotor_thrust_max))
+        return np.stack(np.broadcast_arrays(*out), axis=-1)
 
     def reset_indices(self, idx):
-        self.pid.reset_indices(idx)
+        self.integral[idx] = 0.0
 
     def update(self, t, bus):
         x = bus["x_hat"]
@@ -89,62 +85,57 @@ class PositionController(Block):
         else:
             pos, vel, target = x[..., 0:3], x[..., 3:6], wp[..., 0:3]
             yaw = wp[..., 3] if wp.shape[-1] > 3 else 0.0
-        acc = self.pid.update(target, pos, measurement_rate=vel)
-        return {"attitude_sp": self._setpoint(acc, x, yaw)}
+        kp, ki, kd = self.gains
+        acc, self.integral = pid_axis(target - pos, vel, self.integral, kp, ki, kd, self.acc_lo, self.acc_hi,
+                                      1.0 / self.rate_hz)
+        return {"attitude_sp": self._setpoint(acc, yaw)}
 
 
 class AttitudeController(Block):
-    """Inner loop: attitude error -> rate setpoint -> rate PID -> moments (N*m), collective thrust passed
-    through. Equivalent to a PD on attitude with ``wn^2 = kp_rate * kp_att`` and ``2 zeta wn = kp_rate``.
+    """Inner loop: attitude error -> rate setpoint -> rate P(I) -> moments (N*m), collective thrust passed
+    through. Equivalent to a PD on attitude with ``wn^2 = kp_rate * kp_att`` and ``2 zeta wn = kp_rate``
+    (defaults: :class:`hoverlab.engine.AttitudeGains`).
 
     Reads ``x_hat`` and ``attitude_sp``; writes ``wrench_cmd`` (planar ``[F, M]``, 3D ``[F, tx, ty, tz]``).
     """
 
     name = "attitude"
 
-    def __init__(self, model, rate_hz: float = 500.0, kp_att=17.9, kp_rate=35.0, ki_rate=0.0,
-                 yaw_gain_scale: float = 0.3):
+    def __init__(self, model, rate_hz: float = 500.0, kp_att=_ATT.kp_att, kp_rate=_ATT.kp_rate, ki_rate=_ATT.ki_rate,
+                 yaw_gain_scale: float = _ATT.yaw_gain_scale):
         self.planar = isinstance(model, PlanarQuadrotor)
         if not (self.planar or isinstance(model, Quadrotor)):
             raise HoverlabError(f"AttitudeController needs a quadrotor model, got {model.name}")
         self.p = model.params
-        self.rate_hz = rate_hz
-        dim = 1 if self.planar else 3
-        scale = np.ones(dim) if self.planar else np.array([1.0, 1.0, yaw_gain_scale])
-        self.kp_att = np.broadcast_to(np.asarray(kp_att, float), (dim,)) * scale
-        self.kp_rate = np.broadcast_to(np.asarray(kp_rate, float), (dim,)) * np.sqrt(scale)
-        self.ki_rate = np.broadcast_to(np.asarray(ki_rate, float), (dim,)).copy()
+        self.rate_hz = positive("rate_hz", rate_hz, unit="Hz")
+        gains = AttitudeGains(kp_att, kp_rate, ki_rate, yaw_gain_scale)
+        self.kp_att, self.kp_rate, self.ki_rate = gains.per_axis(1 if self.planar else 3)
         self.outputs = {"wrench_cmd": _wrench_names(self.planar)}
 
     def reset(self, bus, rng):
-        self.rate_pid = PID(self.kp_rate, self.ki_rate, 0.0, dt=1.0 / self.rate_hz)
         shape = bus["x"].shape[:-1]
-        n = 2 if self.planar else 4
-        hover = np.zeros(shape + (n,))
+        self.integral = np.zeros(shape + ((1,) if self.planar else (3,)))
+        hover = np.zeros(shape + ((2,) if self.planar else (4,)))
         hover[..., 0] = self.p.hover_thrust
         return {"wrench_cmd": hover}
 
     def reset_indices(self, idx):
-        self.rate_pid.reset_indices(idx)
+        self.integral[idx] = 0.0
 
     def update(self, t, bus):
         x, sp = bus["x_hat"], bus["attitude_sp"]
+        dt = 1.0 / self.rate_hz
         if self.planar:
-            err = sp[..., 1:2] - x[..., 2:3]
-            rate = x[..., 5:6]
-            inertia = np.asarray(self.p.inertia)[..., None]
-        else:
-            q_des = quat_from_euler(sp[..., 1], sp[..., 2], sp[..., 3])
-            q_conj = x[..., 6:10] * np.array([1.0, -1.0, -1.0, -1.0])
-            err = quat_to_rotvec(quat_multiply(q_conj, q_des))
-            rate = x[..., 10:13]
-            inertia = np.stack(np.broadcast_arrays(self.p.ixx, self.p.iyy, self.p.izz), axis=-1)
-        rate_sp = self.kp_att * err
-        alpha = self.rate_pid.update(rate_sp, rate)
-        torque = inertia * alpha
-        if not self.planar:
-            torque = torque + np.cross(rate, inertia * rate)  # cancel the gyroscopic term
-        return {"wrench_cmd": np.concatenate([sp[..., 0:1], torque], axis=-1)}
+            moment, integral = planar_attitude(x[..., 2], x[..., 5], sp[..., 1], self.integral[..., 0], self.kp_att[0],
+                                               self.kp_rate[0], self.ki_rate[0], self.p.inertia, dt)
+            self.integral = np.asarray(integral, float)[..., None]
+            return {"wrench_cmd": np.stack(np.broadcast_arrays(sp[..., 0], moment), axis=-1)}
+        p, i = self.p, self.integral
+        out = quad_attitude(*(x[..., k] for k in range(6, 13)), sp[..., 1], sp[..., 2], sp[..., 3], i[..., 0], i[..., 1],
+                            i[..., 2], p.ixx, p.iyy, p.izz, *self.kp_att, *self.kp_rate, *self.ki_rate, dt)
+        out = np.broadcast_arrays(sp[..., 0], *out)
+        self.integral = np.stack(out[4:], axis=-1)
+        return {"wrench_cmd": np.stack(out[:4], axis=-1)}
 
 
 class Mixer(Block):
@@ -158,8 +149,7 @@ class Mixer(Block):
     def __init__(self, model, rate_hz: float = 500.0):
         self.planar = isinstance(model, PlanarQuadrotor)
         self.p = model.params
-        self.rate_hz = rate_hz
-        self.inv = np.linalg.inv(model.mixer_matrix)
+        self.rate_hz = positive("rate_hz", rate_hz, unit="Hz")
         names = model.input.names
         self.outputs = {"rotor_cmd": (names, ("N",) * len(names))}
 
@@ -167,23 +157,17 @@ class Mixer(Block):
         return {"rotor_cmd": bus["u"].copy()}
 
     def update(self, t, bus):
-        w = bus["wrench_cmd"]
-        f_max = np.asarray(self.p.rotor_thrust_max)[..., None]
-        base = w.copy()
-        base[..., 1:] = 0.0
-        collective = base @ self.inv.T
-        differential = (w - base) @ self.inv.T
-        # largest scale s in [0, 1] with 0 <= collective + s*differential <= f_max, per vehicle
-        with np.errstate(divide="ignore", invalid="ignore"):
-            up = np.where(differential > 0, (f_max - collective) / differential, np.inf)
-            down = np.where(differential < 0, -collective / differential, np.inf)
-        s = np.clip(np.min(np.minimum(up, down), axis=-1, keepdims=True), 0.0, 1.0)
-        rotors = np.clip(collective + s * differential, 0.0, f_max)
-        return {"rotor_cmd": rotors}
+        w, p = bus["wrench_cmd"], self.p
+        f_max = np.asarray(p.rotor_thrust_max)
+        if self.planar:
+            rotors = planar_mix(w[..., 0], w[..., 1], p.arm, f_max)
+        else:
+            rotors = quad_mix(w[..., 0], w[..., 1], w[..., 2], w[..., 3], p.arm, p.torque_per_thrust, f_max)
+        return {"rotor_cmd": np.stack(np.broadcast_arrays(*rotors), axis=-1)}
 
 
 class Actuator(Block):
-    """The motors: rotor thrust follows the command through a first-order lag ``motor_tau`` (s; 0 for
+    """The motors: rotor thrust follows ``gain * command`` through a first-order lag ``motor_tau`` (s; 0 for
     none), exactly discretized, and saturates at the true vehicle's limits ``[0, f_max]``.
 
     ``gain`` (scalar or one per vehicle) is the true thrust per commanded thrust: 0.9 is a motor (or a
@@ -193,17 +177,15 @@ class Actuator(Block):
 
     def __init__(self, plant, rate_hz: float = 1000.0, motor_tau: float = 0.0, gain=1.0):
         self.plant = plant
-        self.rate_hz = rate_hz
+        self.rate_hz = positive("rate_hz", rate_hz, unit="Hz")
         self.motor_tau = positive("motor_tau", motor_tau, unit="s", allow_zero=True)
         self.gain = np.asarray(positive("gain", gain), float)
         self.outputs = {"u": (plant.input.names, ("N",) * plant.nu)}
 
     def update(self, t, bus):
-        cmd = self.plant.clip_input(np.asarray(self.gain)[..., None] * bus["rotor_cmd"])
-        if self.motor_tau == 0:
-            return {"u": cmd}
-        a = 1.0 - np.exp(-1.0 / (self.rate_hz * self.motor_tau))
-        return {"u": bus["u"] + a * (cmd - bus["u"])}
+        lag = 1.0 if self.motor_tau == 0 else 1.0 - np.exp(-1.0 / (self.rate_hz * self.motor_tau))
+        f_max = np.asarray(self.plant.params.rotor_thrust_max, float)[..., None]
+        return {"u": actuate(bus["u"], bus["rotor_cmd"], self.gain[..., None], lag, f_max)}
 
 
 class LQRHover(Block):

@@ -11,7 +11,7 @@ import pathlib
 import sys
 import time
 
-from ..cli._common import dump_json
+from .._json import dump_json
 from ._common import Claim as Claim, LectureResult as LectureResult, Verdict as Verdict
 from ._report import claims_table, write_html
 

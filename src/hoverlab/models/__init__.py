@@ -5,6 +5,7 @@ from enum import Enum
 from .._validate import choice
 from ._base import Model as Model, Signal as Signal
 from ._linear import LinearModel as LinearModel
+from ._linearize import jacobian as jacobian, linearize as linearize, trim as trim
 from ._planar_quadrotor import PlanarQuadrotor as PlanarQuadrotor, PlanarQuadrotorParams as PlanarQuadrotorParams
 from ._quadrotor import (Quadrotor as Quadrotor, QuadrotorParams as QuadrotorParams, quat_from_euler as quat_from_euler,
                          quat_multiply as quat_multiply, quat_to_euler as quat_to_euler,

@@ -8,6 +8,7 @@ import numpy as np
 
 from .._validate import positive
 from . import _crazyflie as cf
+from ..engine._physics import planar_rhs
 from ._base import Model, Signal
 
 
@@ -97,15 +98,10 @@ class PlanarQuadrotor(Model):
 
     def f(self, x, u, f_ext=None):
         p = self.params
-        theta, omega = x[..., 2], x[..., 5]
-        thrust = u[..., 0] + u[..., 1]
-        moment = (u[..., 1] - u[..., 0]) * p.arm
-        ay = -thrust / p.mass * np.sin(theta)
-        az = thrust / p.mass * np.cos(theta) - p.gravity
-        if f_ext is not None:
-            ay = ay + f_ext[..., 0] / p.mass
-            az = az + f_ext[..., 1] / p.mass
-        return np.stack([x[..., 3], x[..., 4], omega, ay, az, moment / p.inertia], axis=-1)
+        fy, fz = (0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1])
+        d = planar_rhs(x[..., 2], x[..., 3], x[..., 4], x[..., 5], u[..., 0], u[..., 1], fy, fz, p.mass, p.inertia,
+                       p.arm, p.gravity)
+        return np.stack(np.broadcast_arrays(*d), axis=-1)
 
     def equilibrium(self):
         h = np.asarray(self.params.hover_rotor_thrust, float)

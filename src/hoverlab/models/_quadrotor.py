@@ -8,6 +8,7 @@ import numpy as np
 
 from .._validate import positive
 from . import _crazyflie as cf
+from ..engine._physics import quadrotor_rhs
 from ._base import Model, Signal
 
 
@@ -121,27 +122,10 @@ class Quadrotor(Model):
 
     def f(self, x, u, f_ext=None):
         p = self.params
-        qw, qx, qy, qz = x[..., 6], x[..., 7], x[..., 8], x[..., 9]
-        wx, wy, wz = x[..., 10], x[..., 11], x[..., 12]
-        thrust, tx, ty, tz = self.wrench(u)
-        a = thrust / p.mass
-        # third column of the rotation matrix: the body z axis in the world frame
-        ax = a * 2 * (qx * qz + qw * qy)
-        ay = a * 2 * (qy * qz - qw * qx)
-        az = a * (1 - 2 * (qx * qx + qy * qy)) - p.gravity
-        if f_ext is not None:
-            ax = ax + f_ext[..., 0] / p.mass
-            ay = ay + f_ext[..., 1] / p.mass
-            az = az + f_ext[..., 2] / p.mass
-        dqw = -0.5 * (qx * wx + qy * wy + qz * wz)
-        dqx = 0.5 * (qw * wx + qy * wz - qz * wy)
-        dqy = 0.5 * (qw * wy + qz * wx - qx * wz)
-        dqz = 0.5 * (qw * wz + qx * wy - qy * wx)
-        # Euler's equation for a diagonal inertia: J w_dot = tau - w x (J w)
-        dwx = (tx - (p.izz - p.iyy) * wy * wz) / p.ixx
-        dwy = (ty - (p.ixx - p.izz) * wz * wx) / p.iyy
-        dwz = (tz - (p.iyy - p.ixx) * wx * wy) / p.izz
-        return np.stack([x[..., 3], x[..., 4], x[..., 5], ax, ay, az, dqw, dqx, dqy, dqz, dwx, dwy, dwz], axis=-1)
+        fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
+        d = quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
+                          p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
+        return np.stack(np.broadcast_arrays(*d), axis=-1)
 
     def project(self, x):
         q = x[..., 6:10]

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validate import positive
+from ..engine._physics import double_integrator_rhs, pendulum_rhs
 from ._base import Model, Signal
 
 
@@ -42,8 +43,9 @@ class DoubleIntegrator(Model):
         return np.array([self.params.u_limit])
 
     def f(self, x, u, f_ext=None):
-        force = u[..., 0] if f_ext is None else u[..., 0] + f_ext[..., 0]
-        return np.stack([x[..., 1], force / np.asarray(self.params.mass)], axis=-1)
+        d = double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
+                                  np.asarray(self.params.mass))
+        return np.stack(np.broadcast_arrays(*d), axis=-1)
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)
@@ -96,11 +98,9 @@ class Pendulum(Model):
 
     def f(self, x, u, f_ext=None):
         p = self.params
-        ml2 = p.mass * p.length**2
-        theta, omega = x[..., 0], x[..., 1]
-        torque = u[..., 0] if f_ext is None else u[..., 0] + f_ext[..., 0]
-        alpha = -p.gravity / p.length * np.sin(theta) - p.damping / ml2 * omega + torque / ml2
-        return np.stack([omega, alpha], axis=-1)
+        d = pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass, p.length,
+                         p.gravity, p.damping)
+        return np.stack(np.broadcast_arrays(*d), axis=-1)
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)

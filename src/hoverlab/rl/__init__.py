@@ -13,38 +13,24 @@ Registered ids (``import hoverlab.rl`` registers them; ``gymnasium.make`` finds 
 :class:`HoverVectorEnv` for the first three.
 """
 
-from functools import partial
-
-import gymnasium as gym
-
 from ._baselines import evaluate as evaluate, lqr_gain as lqr_gain, lqr_policy as lqr_policy
 from ._baselines import pid_policy as pid_policy, standard_evaluation_states as standard_evaluation_states
 from ._certify import Certificate as Certificate, certify as certify, local_gain as local_gain
-from ._envs import PlanarHoverEnv as PlanarHoverEnv, PlanarTrackEnv as PlanarTrackEnv, QuadHoverEnv as QuadHoverEnv
+from ._envs import HoverEnv as HoverEnv, PlanarHoverEnv as PlanarHoverEnv, PlanarTrackEnv as PlanarTrackEnv
+from ._envs import QuadHoverEnv as QuadHoverEnv
 from ._lq import PlanarHoverLQEnv as PlanarHoverLQEnv, standard_initial_states as standard_initial_states
 from ._policies import LinearPolicy as LinearPolicy, load_policy as load_policy
 from ._randomization import DomainRandomization as DomainRandomization
 from ._residual import ResidualWrapper as ResidualWrapper
-from ._task import ActionLevel as ActionLevel
+from ..engine import ActionLevel as ActionLevel
+from ._task import PlanarTask as PlanarTask, QuadTask as QuadTask, episode_steps as episode_steps
 from ._train import ARSConfig as ARSConfig, TrainResult as TrainResult, train_ars as train_ars
 from ._train import train_ppo as train_ppo
 from ._vector import HoverVectorEnv as HoverVectorEnv
 
-#: id -> (entry point, vector task or None, max_episode_steps at the default action level)
-ENV_IDS = {
-    "hoverlab/PlanarHover-v0": ("hoverlab.rl._envs:PlanarHoverEnv", "planar_hover", 500),
-    "hoverlab/PlanarTrack-v0": ("hoverlab.rl._envs:PlanarTrackEnv", "planar_track", 800),
-    "hoverlab/QuadHover-v0": ("hoverlab.rl._envs:QuadHoverEnv", "quad_hover", 500),
-    "hoverlab/PlanarHoverLQ-v0": ("hoverlab.rl._lq:PlanarHoverLQEnv", None, 1000),
-}
+from .._registry import SPECS as _SPECS, max_episode_steps as max_episode_steps, register_all as _register_all
 
+#: the registered ids (one per task and action level, and the linear-quadratic twins)
+ENV_IDS = tuple(_SPECS) + ("hoverlab/PlanarHoverLQ-v0",)
 
-def _register():
-    for env_id, (entry, vec_task, steps) in ENV_IDS.items():
-        if env_id in gym.registry:
-            continue
-        vector = partial(HoverVectorEnv, task=vec_task) if vec_task else None
-        gym.register(env_id, entry_point=entry, vector_entry_point=vector, max_episode_steps=steps)
-
-
-_register()
+_register_all()

@@ -10,9 +10,9 @@ from .._validate import HoverlabError
 from ..analysis import linearize
 from ..control import PositionController, lqr
 from ..control._cascade import AttitudeController, Mixer
+from ..engine import ActionLevel
 from ._lq import PlanarHoverLQEnv, standard_initial_states
-from ._quad_task import QuadTask
-from ._task import TILT_MAX, ActionLevel, PlanarTask
+from ._task import PlanarTask, QuadTask
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -63,7 +63,9 @@ def pid_policy(env) -> Policy:
     """The cascaded PID of the flight stack as a policy for any action level.
 
     Motor level: position -> attitude -> mixer evaluated at each call (so the inner loop runs at the
-    policy rate); attitude level: the position loop's setpoint; waypoint level: the reference itself.
+    policy rate); attitude level: the position loop's setpoint; waypoint level: the reference itself. The
+    commands go back to normalized actions through the env's own :class:`hoverlab.engine.Actuation`, and the
+    position loop uses the same trimmed thrust, so at zero error the policy's action is exactly 0.
     """
     task = _task_of(env)
     if isinstance(task, PlanarHoverLQEnv):
@@ -72,37 +74,48 @@ def pid_policy(env) -> Policy:
     if level is ActionLevel.WAYPOINT:
         return lambda obs: np.zeros(np.shape(obs)[:-1] + (task.action_dim,))
     nominal = task.nominal_model
-    position = PositionController(nominal, rate_hz=task.control_hz)
-    attitude = AttitudeController(nominal, rate_hz=task.control_hz)
-    mixer = Mixer(nominal, rate_hz=task.control_hz)
+    act = task.actuation
     three_d = isinstance(task, QuadTask)
     state = {}
 
     def policy(obs):
         single = np.ndim(obs) == 1
         obs = np.atleast_2d(np.asarray(obs, float))
-        e = obs[:, :12] * task.x_max if three_d else obs[:, :6] * task.x_max[:6]
+        e = obs[:, :task.n_err] * task.x_max
         x = nominal.from_error_state(e) if three_d else e
         bus = {"x": x, "x_hat": x, "u": np.zeros((len(x), nominal.nu)), "waypoint": np.zeros((len(x), 3 if three_d else 2))}
-        if not state or state["n"] != len(x):
-            position.reset(bus, None)
-            attitude.reset(bus, None)
-            state["n"] = len(x)
-        sp = position.update(0.0, bus)["attitude_sp"]
+        n = len(x)
+        if state.get("n") != n:
+            tpa = act.thrust_per_accel[0] if n != task.num else act.thrust_per_accel
+            state["position"] = PositionController(nominal, rate_hz=task.control_hz, thrust_per_accel=tpa)
+            state["attitude"] = AttitudeController(nominal, rate_hz=task.control_hz)
+            state["mixer"] = Mixer(nominal, rate_hz=task.control_hz)
+            state["position"].reset(bus, None)
+            state["attitude"].reset(bus, None)
+            state["n"] = n
+        sp = state["position"].update(0.0, bus)["attitude_sp"]
         if level is ActionLevel.ATTITUDE:
-            h_total = (4 if three_d else 2) * task.u_hover_cmd
-            spread = np.minimum(h_total, (4 if three_d else 2) * task.nominal.rotor_thrust_max - h_total)
-            a = np.concatenate([((sp[:, 0] - h_total) / spread)[:, None], sp[:, 1:3 if three_d else 2] / TILT_MAX]
-                               + ([sp[:, 3:4] / np.pi] if three_d else []), axis=1)
+            a = _per_vehicle(act, task, n, lambda ac: ac.action(ActionLevel.ATTITUDE, sp))
         else:
             bus["attitude_sp"] = sp
-            bus["wrench_cmd"] = attitude.update(0.0, bus)["wrench_cmd"]
-            rotors = mixer.update(0.0, bus)["rotor_cmd"]
-            a = (rotors - task.u_hover_cmd[:, None]) / task.u_scale[:, None]
+            bus["wrench_cmd"] = state["attitude"].update(0.0, bus)["wrench_cmd"]
+            rotors = state["mixer"].update(0.0, bus)["rotor_cmd"]
+            a = _per_vehicle(act, task, n, lambda ac: ac.action(ActionLevel.MOTORS, rotors))
         a = np.clip(a, -1.0, 1.0)
         return a[0] if single else a
 
     return policy
+
+
+def _per_vehicle(act, task, n, fn):
+    """Apply an inverse action map with the task's per-vehicle trims when the batch matches, else vehicle 0's."""
+    if n == task.num:
+        return fn(act)
+    from ..engine import Actuation
+
+    one = Actuation(act.n_rotors, act.hover_rotor_true[:1], act.motor_gain[:1], act.rotor_max, act.gravity,
+                    float(act.hover_rotor_cmd[0]), trim="nominal", ranges=act.ranges)
+    return fn(one)
 
 
 def evaluate(env, policy: Policy, initial_states=None, episodes: int = 10, seed: int = 0) -> dict:

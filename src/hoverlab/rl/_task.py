@@ -1,265 +1,316 @@
-"""The planar hover/tracking task shared by the single and the vectorized environments.
+"""The hover and tracking tasks: observation, reward, termination and action mapping on the engine's state.
 
-Everything is batched over ``N`` vehicles (arrays of shape ``(N, ...)``): the single environment is
-``N = 1`` with a scalar fast path for the motor level that the tests check against this reference.
+A task owns no physics: it configures a :class:`hoverlab.engine.VehicleBatch` (nominal vehicle, randomized
+true vehicles, wind, action level, loop rates, cost weights) and reads observations and crashes off its
+buffer with the scalar-style functions of ``_task_kernels``. Everything is batched over ``num`` vehicles;
+the single environments are ``num = 1``.
 """
 
 from __future__ import annotations
 
-from enum import Enum
-
 import numpy as np
 
 from .._validate import HoverlabError, as_vector, choice, positive
-from ..control import AttitudeController, Mixer, PositionController, bryson
-from ..control._cascade import Actuator
-from ..models import PlanarQuadrotor, PlanarQuadrotorParams
-from ..sensing import PerfectEstimator
-from ..sim import step
-from ..stack import FlightLoop
-from .._block import Block
+from ..control import bryson
+from ..engine import ActionLevel, ActionRanges, VehicleBatch
+from ..engine import _layout as L
+from ..engine._levels import LEVEL_CODE
+from ..models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, QuadrotorParams
+from . import _task_kernels as K
 from ._randomization import DomainRandomization
 
-
-class ActionLevel(str, Enum):
-    """Where the policy sits in the stack (Lecture 1's three plug-in points)."""
-
-    MOTORS = "motors"  #: rotor thrusts; replaces the attitude controller
-    ATTITUDE = "attitude"  #: collective thrust + attitude setpoint; replaces the position controller
-    WAYPOINT = "waypoint"  #: position setpoint; replaces the planner
-
-
+OBS_BOUND = K.OBS_BOUND
 #: default policy rates (Hz) per level
 CONTROL_HZ = {ActionLevel.MOTORS: 100.0, ActionLevel.ATTITUDE: 50.0, ActionLevel.WAYPOINT: 10.0}
-#: largest acceptable deviations of [y, z, theta, vy, vz, omega] (m, m, rad, m/s, m/s, rad/s): Bryson maxima
-#: for the reward and the scale of the observation
+#: default physics rates (Hz): the motor level needs no inner loop; the others run it at 500 Hz
+PHYSICS_HZ = {ActionLevel.MOTORS: 200.0, ActionLevel.ATTITUDE: 500.0, ActionLevel.WAYPOINT: 500.0}
+#: Bryson maxima of the planar error [y, z, theta, vy, vz, omega] (m, m, rad, m/s, m/s, rad/s): the reward's
+#: Q and the observation's scale
 X_MAX = np.array([0.5, 0.5, 0.3, 1.0, 1.0, 3.0])
-TILT_MAX = 0.5  # rad, attitude-level setpoint range
-#: observations are errors in units of x_max, clipped to +-OBS_BOUND (far beyond any recoverable state)
-OBS_BOUND = 50.0
-WAYPOINT_RANGE = 1.0  # m, waypoint-level offset range
+#: Bryson maxima of the 12-D error state [p, v, r, w] (m, m/s, rad, rad/s)
+X_MAX_3D = np.array([0.5] * 3 + [1.0] * 3 + [0.3, 0.3, 0.5] + [3.0] * 3)
+RANGES = ActionRanges()
+TILT_MAX = RANGES.tilt  # rad, attitude-level setpoint range
+WAYPOINT_RANGE = RANGES.waypoint  # m, waypoint-level offset range
+_MISMATCH_KEYS = ("mass", "inertia", "arm", "motor")
 
 
-class _Command(Block):
-    """Publishes the environment's latest command on the bus, as the plug-in block of the stack."""
-
-    def __init__(self, name, signal, rate_hz, size):
-        self.name, self.signal, self.rate_hz, self.size = name, signal, rate_hz, size
-        self.value = None
-        self.outputs = {}
-
-    def reset(self, bus, rng):
-        return {}
-
-    def update(self, t, bus):
-        return {self.signal: self.value}
+def episode_steps(level, episode_seconds: float, control_hz: float | None = None) -> int:
+    """Policy steps in an episode of ``episode_seconds`` (s) at ``level``: the one source of episode length."""
+    level = choice("action_level", level, ActionLevel)
+    positive("episode_seconds", episode_seconds, unit="s")
+    hz = CONTROL_HZ[level] if control_hz is None else control_hz
+    steps = int(round(episode_seconds * hz))
+    if steps < 1:
+        raise HoverlabError(f"episode_seconds = {episode_seconds:g} s is shorter than one policy step at {hz:g} Hz")
+    return steps
 
 
-class PlanarTask:
-    """Dynamics, action mapping, observation and reward of the planar hover/tracking task."""
+class _HoverTask:
+    """What the planar and 3D tasks share; subclasses set the vehicle."""
 
-    nx = 6
-    action_dim = 2
-    state_names = PlanarQuadrotor.state.names
-    wind_dim = 2
+    vehicle: str
+    nx: int
+    n_err: int
+    wind_dim: int
 
-    def __init__(self, num: int, action_level="motors", params: PlanarQuadrotorParams | None = None,
-                 control_hz: float | None = None, physics_hz: float | None = None, x_max=None,
-                 init_scale: float = 0.5, wind=None, obs_noise_std: float = 0.0,
-                 randomization: DomainRandomization | None = None, mismatch: dict | None = None,
-                 action_rate_penalty: float = 0.0, crash_penalty: float = 100.0, trim: str = "true",
-                 position_limit: float = 2.0, reference=None):
+    def __init__(self, num: int, action_level="motors", params=None, control_hz: float | None = None,
+                 physics_hz: float | None = None, x_max=None, init_scale: float = 0.5, wind=None,
+                 obs_noise_std: float = 0.0, randomization: DomainRandomization | None = None,
+                 mismatch: dict | None = None, action_rate_penalty: float = 0.0, crash_penalty: float = 100.0,
+                 trim: str = "true", position_limit: float = 2.0, reference=None, motor_tau: float = 0.0,
+                 method: str = "rk4", dtype=np.float64):
         self.num = int(num)
         self.level = choice("action_level", action_level, ActionLevel)
-        self.nominal = params or self._default_params()
-        self.control_hz = positive("control_hz", control_hz or CONTROL_HZ[self.level], unit="Hz")
-        default_physics = 200.0 if self.level is ActionLevel.MOTORS else 500.0
-        self.physics_hz = positive("physics_hz", physics_hz or default_physics, unit="Hz")
-        ratio = self.physics_hz / self.control_hz
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise HoverlabError(f"physics_hz ({self.physics_hz:g}) must be a whole multiple of control_hz "
-                                f"({self.control_hz:g})")
-        self.substeps = int(round(ratio))
+        self.nominal = params if params is not None else self._default_params()
+        self.nominal_model = self._model(self.nominal)
+        self.control_hz = float(positive("control_hz", CONTROL_HZ[self.level] if control_hz is None else control_hz,
+                                         unit="Hz"))
+        self.physics_hz = float(positive("physics_hz", PHYSICS_HZ[self.level] if physics_hz is None else physics_hz,
+                                         unit="Hz"))
         self.dt = 1.0 / self.control_hz
-        self.x_max = self._default_x_max() if x_max is None else as_vector("x_max", x_max, self._default_x_max().size)
+        self.x_max = self._default_x_max() if x_max is None else as_vector("x_max", x_max, self.n_err)
+        if np.any(self.x_max <= 0):
+            raise HoverlabError(f"x_max must be > 0 in every entry (m, rad, m/s, rad/s), got {self.x_max}")
         self.init_scale = positive("init_scale", init_scale, allow_zero=True)
-        self.wind = np.zeros(self.wind_dim) if wind is None else as_vector("wind", wind, self.wind_dim)
+        self.wind = np.zeros(self.wind_dim) if wind is None else as_vector("wind", wind, self.wind_dim,
+                                                                          what=" (world force, N)")
         self.obs_noise_std = positive("obs_noise_std", obs_noise_std, allow_zero=True)
+        if randomization is not None and not isinstance(randomization, DomainRandomization):
+            raise HoverlabError(f"randomization must be a hoverlab.rl.DomainRandomization or None, got "
+                                f"{type(randomization).__name__} {randomization!r}")
         self.randomization = randomization
-        unknown = set(mismatch or {}) - {"mass", "inertia", "arm", "motor"}
+        if mismatch is not None and not isinstance(mismatch, dict):
+            raise HoverlabError(f"mismatch must be a dict of scale factors ({', '.join(_MISMATCH_KEYS)}), got "
+                                f"{type(mismatch).__name__}")
+        unknown = set(mismatch or {}) - set(_MISMATCH_KEYS)
         if unknown:
-            raise HoverlabError(f"unknown mismatch keys {sorted(unknown)}; expected some of mass, inertia, arm, motor")
-        self.mismatch = dict(mismatch or {})
+            raise HoverlabError(f"unknown mismatch keys {sorted(unknown)}; expected some of {', '.join(_MISMATCH_KEYS)}")
+        self.mismatch = {k: float(positive(f"mismatch[{k!r}]", v)) for k, v in (mismatch or {}).items()}
         self.action_rate_penalty = positive("action_rate_penalty", action_rate_penalty, allow_zero=True)
         self.crash_penalty = positive("crash_penalty", crash_penalty, allow_zero=True)
         if trim not in ("true", "nominal"):
             raise HoverlabError(f"trim must be 'true' (action 0 hovers the actual vehicle) or 'nominal', got {trim!r}")
         self.trim = trim
-        self.position_limit = positive("position_limit", position_limit, unit="m")
-        self.reference = reference  # callable t -> (pos (2,), vel (2,)) or None for hover at the origin
-        self.nominal_model = self._nominal_model()
-        self._stack = None
-        h = self.nominal.hover_rotor_thrust
-        self.u_scale_nominal = min(h, self.nominal.rotor_thrust_max - h)
+        self.position_limit = float(positive("position_limit", position_limit, unit="m"))
+        if reference is not None and not callable(reference):
+            raise HoverlabError("reference must be a callable t -> (position, velocity) or None")
+        self.reference = reference
+        h = float(self.nominal.hover_rotor_thrust)
+        self.u_scale_nominal = min(h, float(self.nominal.rotor_thrust_max) - h)
         _, self.R = bryson(self.x_max, [self.u_scale_nominal] * self.nominal_model.nu)
         self.Q = np.diag(1.0 / self.x_max**2)
+        self.batch = VehicleBatch(self.vehicle, self.num, self.nominal, self.level, physics_hz=self.physics_hz,
+                                  control_hz=self.control_hz, method=method, motor_tau=motor_tau,
+                                  cost_q=np.diag(self.Q), cost_r=np.diag(self.R), ranges=RANGES, trim=trim,
+                                  dtype=dtype)
+        self.substeps = self.batch.n_sub
+        self._xinv = 1.0 / self.x_max
+        self._obs = np.zeros((self.obs_dim, self.num), np.float32 if dtype == np.float32 else np.float64)
+        self._crashed = np.zeros(self.num, bool)
+        self._stack = None  # kept for callers of the 0.1 API: the inner loops now live in the engine
         self.set_vehicles(np.ones(self.num), np.ones(self.num), np.ones(self.num), np.ones(self.num),
                           np.zeros((self.num, self.wind_dim)))
 
-    # -- vehicles -------------------------------------------------------------------------------
-    def set_vehicles(self, mass, inertia, arm, motor, wind):
+    # -- vehicles -----------------------------------------------------------------------------------------
+    def set_vehicles(self, mass, inertia, arm, motor, wind, idx=None):
         """Per-vehicle scale factors on the nominal parameters (times ``mismatch``) and wind forces (N)."""
-        self.factors = {"mass": np.asarray(mass, float), "inertia": np.asarray(inertia, float),
-                        "arm": np.asarray(arm, float), "motor": np.asarray(motor, float),
-                        "wind": np.asarray(wind, float)}
-        scale = {k: self.factors[k] * self.mismatch.get(k, 1.0) for k in ("mass", "inertia", "arm", "motor")}
-        self.true = self._true_params(scale)
-        self.motor = scale["motor"]
-        self.model = type(self.nominal_model)(self.true)
-        self.f_ext = self.factors["wind"] + self.wind
-        # command (before the motor gain) that hovers each vehicle, and the half-range of the action
-        vehicle = self.true if self.trim == "true" else self.nominal
-        gain = self.motor if self.trim == "true" else np.ones(self.num)
-        self.u_hover_cmd = np.broadcast_to(np.asarray(vehicle.hover_rotor_thrust, float) / gain, (self.num,)).copy()
-        self.u_scale = np.minimum(self.u_hover_cmd, self.nominal.rotor_thrust_max - self.u_hover_cmd)
-        self.u_hover_true = np.asarray(self.true.hover_rotor_thrust, float) * np.ones(self.num)
-        if self._stack is not None:  # keep the controllers' state, swap the vehicles under them
-            self._stack.plant = self.model
-            for b in self._stack.blocks:
-                if isinstance(b, Actuator):
-                    b.plant, b.gain = self.model, np.asarray(self.motor, float)
-
-    def _true_params(self, scale):
-        p = self.nominal
-        return p.replace(mass=p.mass * scale["mass"], inertia=p.inertia * scale["inertia"], arm=p.arm * scale["arm"])
+        f = {"mass": mass, "inertia": inertia, "arm": arm, "motor": motor}
+        scale = {k: np.asarray(v, float) * self.mismatch.get(k, 1.0) for k, v in f.items()}
+        f_ext = np.asarray(wind, float) + self.wind
+        self.batch.set_vehicles(self._true_params(scale), motor_gain=scale["motor"], f_ext=f_ext, idx=idx)
+        if idx is None:
+            self.factors = {**{k: np.asarray(v, float).copy() for k, v in f.items()}, "wind": np.asarray(wind, float)}
+        else:
+            for k, v in f.items():
+                self.factors[k][idx] = v
+            self.factors["wind"][idx] = wind
 
     def sample_vehicles(self, rng, idx=None):
         """Draw new vehicles (all, or those in ``idx``) from the domain randomization."""
         dr = self.randomization or DomainRandomization.off()
         n = self.num if idx is None else len(idx)
         draw = dr.sample(rng, n, self.wind_dim)
-        factors = {k: v.copy() for k, v in self.factors.items()}
-        for k, v in draw.items():
-            if idx is None:
-                factors[k] = v
-            else:
-                factors[k][idx] = v
-        self.set_vehicles(**factors)
+        self.set_vehicles(draw["mass"], draw["inertia"], draw["arm"], draw["motor"], draw["wind"], idx=idx)
 
-    # -- reference --------------------------------------------------------------------------------
+    @property
+    def true(self):
+        """The true vehicles' parameters (fields are arrays over the batch)."""
+        b, p = self.batch, self.nominal
+        from ..engine._batch import _PLANAR_FIELDS, _QUAD_FIELDS
+
+        rows = ((L.P_MASS, L.P_INERTIA, L.P_ARM, L.P_GRAV, L.P_FMAX) if b.planar else
+                (L.Q_MASS, L.Q_IXX, L.Q_IYY, L.Q_IZZ, L.Q_ARM, L.Q_KT, L.Q_GRAV, L.Q_FMAX))
+        fields = _PLANAR_FIELDS if b.planar else _QUAD_FIELDS
+        return p.replace(**{f: b.B[r].astype(float) for f, r in zip(fields, rows)})
+
+    @property
+    def actuation(self):
+        """The owner of trim and action scaling (:class:`hoverlab.engine.Actuation`)."""
+        return self.batch.actuation
+
+    @property
+    def motor(self) -> np.ndarray:
+        return self.batch.actuation.motor_gain
+
+    @property
+    def u_hover_cmd(self) -> np.ndarray:
+        """Per-rotor command (N) that hovers each vehicle (before the motor gain)."""
+        return self.batch.actuation.hover_rotor_cmd
+
+    @property
+    def u_scale(self) -> np.ndarray:
+        """Motor level: half-range of the normalized action per rotor (N)."""
+        return self.batch.actuation.rotor_scale
+
+    @property
+    def u_hover_true(self) -> np.ndarray:
+        return self.batch.actuation.hover_rotor_true
+
+    @property
+    def obs_dim(self) -> int:
+        return self.n_err + (2 if self.reference is not None else 0)
+
+    @property
+    def action_dim(self) -> int:
+        return self.batch.action_dim
+
+    # -- reference --------------------------------------------------------------------------------------
+    def _fill_reference(self, t):
+        """Reference positions/velocities at each physics step of the policy step starting at ``t`` (s)."""
+        if self.reference is None:
+            return
+        t = np.broadcast_to(np.asarray(t, float), (self.num,))
+        times = t[None, :] + np.arange(self.substeps + 1)[:, None] / self.physics_hz
+        pos, vel = self.reference(times)
+        d = self.wind_dim
+        self.batch.T[:, 0:d] = np.moveaxis(np.asarray(pos, float), 0, 1)
+        self.batch.T[:, d:2 * d] = np.moveaxis(np.asarray(vel, float), 0, 1)
+
     def target(self, t):
-        """Reference state [y, z, 0, vy, vz, 0] at time t (s) for each vehicle."""
-        ref = np.zeros((self.num, 6))
+        """Reference state (planar ``[y, z, 0, vy, vz, 0]``, 3D hover ``[0.., q = 1, 0..]``) at ``t`` (s)."""
+        ref = np.zeros((self.num, self.nx))
+        if self.vehicle == "quadrotor":
+            ref[:, 6] = 1.0
         if self.reference is not None:
             pos, vel = self.reference(np.broadcast_to(np.asarray(t, float), (self.num,)))
-            ref[:, 0:2] = np.asarray(pos).T
-            ref[:, 3:5] = np.asarray(vel).T
+            d = self.wind_dim
+            ref[:, 0:d] = np.asarray(pos).T
+            ref[:, self.nx // 2:self.nx // 2 + d] = np.asarray(vel).T if self.vehicle == "planar" else 0.0
         return ref
 
-    def _default_x_max(self):
-        return X_MAX.copy()
+    # -- states -----------------------------------------------------------------------------------------
+    def initial_states(self, rng, n):
+        """Uniform in ``+-init_scale * x_max`` (the error-state box; the 3D task lifts it to a quaternion)."""
+        return rng.uniform(-1.0, 1.0, size=(n, self.n_err)) * self.x_max * self.init_scale
+
+    def lift(self, x):
+        return np.asarray(x, float)
+
+    def start(self, x, idx=None):
+        """Put vehicles at states ``x`` with the inner loops at hover."""
+        self.batch.reset(self.lift(x), idx)
+
+    def start_stack(self, x, rng=None, idx=None):
+        """0.1 name of :meth:`start`: ``x`` holds every vehicle's state, ``idx`` the ones to restart."""
+        self.start(x if idx is None else np.asarray(x)[idx], idx)
+
+    # -- stepping and reading the state ----------------------------------------------------------------
+    def step(self, a, t):
+        """One policy step of every vehicle from the buffer's state with normalized actions ``a`` (num, m);
+        returns ``(cost, crashed)`` arrays. Observations are then in :meth:`observation`."""
+        self._fill_reference(t)
+        self.batch.set_action(a)
+        b = self.batch
+        K.step_all(b.planar, b.B, b.G, b.T, self._obs, self._crashed, LEVEL_CODE[self.level], b.n_sub, b.att_every,
+                   b.pos_every, b.method, b.dt, self._xinv, self.reference is not None, self.position_limit)
+        return self.batch.cost, self._crashed.copy()
+
+    def observation(self, rng=None) -> np.ndarray:
+        """Observations ``(num, obs_dim)`` (float32) of the last :meth:`step` or :meth:`refresh`."""
+        obs = self._obs.T.astype(np.float32)
+        if self.obs_noise_std > 0 and rng is not None:
+            obs = np.clip(obs + self.obs_noise_std * rng.standard_normal(obs.shape), -OBS_BOUND, OBS_BOUND
+                          ).astype(np.float32)
+        return obs
+
+    def refresh(self, t):
+        """Recompute observations and crash flags from the buffer's state at time ``t`` (after a reset)."""
+        self._fill_reference(t)
+        b = self.batch
+        K.observe_all(b.planar, b.B, b.T, self._obs, self._crashed, 0, self._xinv, self.reference is not None,
+                      self.position_limit)
+        return self._crashed.copy()
+
+    # -- the functional API of 0.1 (states passed in and out) -----------------------------------------------
+    def advance(self, x, a, t, rng=None):
+        """From states ``x`` (num, nx) with actions ``a``: ``(x_next, u_true, cost)``; the inner loops keep
+        their memory between calls (start them with :meth:`start`)."""
+        self.batch.B[:self.nx] = np.asarray(x, float).T
+        cost, _ = self.step(a, t)
+        return self.batch.x, self.batch.u, cost
+
+    def observe(self, x, t, rng=None):
+        """Observations of states ``x`` (num, nx) at time ``t`` (s)."""
+        saved = self.batch.B[:self.nx].copy()
+        self.batch.B[:self.nx] = np.asarray(x, float).T
+        status = L.P_STATUS if self.vehicle == "planar" else L.Q_STATUS
+        st = self.batch.B[status].copy()
+        self.batch.B[status] = 0.0
+        self.refresh(t)
+        self.batch.B[:self.nx], self.batch.B[status] = saved, st
+        return self.observation(rng)
+
+    def crashed(self, x, t):
+        """Crash flags of states ``x`` at time ``t`` (s): off the position box, flipped, or not finite."""
+        saved = self.batch.B[:self.nx].copy()
+        self.batch.B[:self.nx] = np.asarray(x, float).T
+        flags = self.refresh(t) | ~np.all(np.isfinite(np.asarray(x, float)), axis=1)
+        self.batch.B[:self.nx] = saved
+        return flags
+
+
+class PlanarTask(_HoverTask):
+    """Planar hover/tracking: observation ``[y, z, theta, vy, vz, omega] - reference`` over ``x_max`` (plus the
+    reference velocity when tracking), actions at the three levels, Bryson's quadratic cost."""
+
+    vehicle, nx, n_err, wind_dim = "planar", 6, 6, 2
+    state_names = PlanarQuadrotor.state.names
 
     def _default_params(self):
         return PlanarQuadrotorParams.crazyflie()
 
-    def _nominal_model(self):
-        return PlanarQuadrotor(self.nominal)
+    def _model(self, params):
+        return PlanarQuadrotor(params)
 
-    def initial_states(self, rng, n):
-        return rng.uniform(-1.0, 1.0, size=(n, self.x_max.size)) * self.x_max * self.init_scale
+    def _default_x_max(self):
+        return X_MAX.copy()
 
-    def lift(self, x):
-        """States as the plant holds them (identity here; the 3D task maps error states to quaternions)."""
-        return np.asarray(x, float)
+    def _true_params(self, s):
+        p = self.nominal
+        return p.replace(mass=p.mass * s["mass"], inertia=p.inertia * s["inertia"], arm=p.arm * s["arm"])
 
-    # -- observation and reward --------------------------------------------------------------------
-    def observe(self, x, t, rng=None):
-        err = x - self.target(t)
-        err[:, 2] = (err[:, 2] + np.pi) % (2 * np.pi) - np.pi
-        obs = err / self.x_max
-        if self.obs_noise_std > 0 and rng is not None:
-            obs = obs + self.obs_noise_std * rng.standard_normal(obs.shape)
-        if self.reference is not None:
-            obs = np.concatenate([obs, self.target(t)[:, 3:5] / self.x_max[3:5]], axis=1)
-        return np.clip(np.nan_to_num(obs, nan=0.0), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
-    @property
-    def obs_dim(self):
-        return 6 + (2 if self.reference is not None else 0)
+class QuadTask(_HoverTask):
+    """3D hover: observation the 12-D error state ``[p, v, r, w] / x_max``; actions 4 rotor thrusts,
+    ``[F, roll, pitch, yaw]`` setpoints, or an ``[x, y, z]`` waypoint."""
 
-    def cost_rate(self, x, u_true, t):
-        """Instantaneous quadratic cost e'Qe + du'R du (per second), du about the true hover thrust."""
-        err = x - self.target(t)
-        err[:, 2] = (err[:, 2] + np.pi) % (2 * np.pi) - np.pi
-        du = u_true - self.u_hover_true[:, None]
-        return np.einsum("ni,ij,nj->n", err, self.Q, err) + np.einsum("ni,ij,nj->n", du, self.R, du)
+    vehicle, nx, n_err, wind_dim = "quadrotor", 13, 12, 3
+    state_names = Quadrotor.state.names
 
-    def crashed(self, x, t):
-        err = x - self.target(t)
-        return (np.abs(err[:, 0]) > self.position_limit) | (np.abs(err[:, 1]) > self.position_limit) | \
-            (np.abs(x[:, 2]) > np.pi / 2) | ~np.all(np.isfinite(x), axis=1)
+    def _default_params(self):
+        return QuadrotorParams.crazyflie()
 
-    # -- actions -----------------------------------------------------------------------------------
-    def rotor_command(self, a):
-        """Motor level: normalized actions -> commanded rotor thrusts (N), clipped to the limits."""
-        cmd = self.u_hover_cmd[:, None] + a * self.u_scale[:, None]
-        return np.clip(cmd, 0.0, self.nominal.rotor_thrust_max)
+    def _model(self, params):
+        return Quadrotor(params)
 
-    def setpoint(self, a, t):
-        """Attitude level -> [F, theta]; waypoint level -> [y, z] (relative to the reference)."""
-        if self.level is ActionLevel.ATTITUDE:
-            h_total = 2 * self.u_hover_cmd * (self.motor if self.trim == "true" else 1.0)
-            spread = np.minimum(h_total, 2 * self.nominal.rotor_thrust_max - h_total)
-            return np.stack([h_total + a[:, 0] * spread, a[:, 1] * TILT_MAX], axis=1)
-        return self.target(t)[:, 0:2] + a * WAYPOINT_RANGE
+    def _default_x_max(self):
+        return X_MAX_3D.copy()
 
-    # -- the inner stack for the attitude and waypoint levels --------------------------------------
-    def stack(self):
-        if self._stack is None:
-            nominal = self.nominal_model
-            blocks = [PerfectEstimator(nominal, rate_hz=self.physics_hz)]
-            if self.level is ActionLevel.WAYPOINT:
-                self._command = _Command("planner", "waypoint", self.control_hz, 2)
-                blocks += [self._command, PositionController(nominal, rate_hz=min(100.0, self.physics_hz))]
-            else:
-                self._command = _Command("position", "attitude_sp", self.control_hz, 2)
-                blocks.append(self._command)
-            att_rate = min(500.0, self.physics_hz)
-            blocks += [AttitudeController(nominal, rate_hz=att_rate), Mixer(nominal, rate_hz=att_rate),
-                       Actuator(self.model, rate_hz=self.physics_hz, gain=self.motor)]
-            self._stack = FlightLoop(self.model, blocks, plant_rate_hz=self.physics_hz, divergence_bound=1e6)
-        return self._stack
+    def _true_params(self, s):
+        p, si = self.nominal, s["inertia"]
+        return p.replace(mass=p.mass * s["mass"], ixx=p.ixx * si, iyy=p.iyy * si, izz=p.izz * si, arm=p.arm * s["arm"])
 
-    def advance(self, x, a, t, rng):
-        """One environment step from states ``x`` (N, 6) with actions ``a`` (N, 2). Returns
-        ``(x_next, u_true_mean, cost)`` with the cost integrated over the step (trapezoid on substeps)."""
-        dt_phys = 1.0 / self.physics_hz
-        if self.level is ActionLevel.MOTORS:
-            u_true = np.clip(self.motor[:, None] * self.rotor_command(a), 0.0, self.model.u_max)
-            cost = 0.5 * self.cost_rate(x, u_true, t) * dt_phys
-            for k in range(self.substeps):
-                x = self.model.project(step("rk4", lambda z: self.model.f(z, u_true, self.f_ext), x, dt_phys))
-                w = 0.5 if k == self.substeps - 1 else 1.0
-                cost = cost + w * self.cost_rate(x, u_true, np.asarray(t) + (k + 1) * dt_phys) * dt_phys
-            return x, u_true, cost
-        loop = self.stack()
-        loop.bus["x"] = x
-        loop.bus["f_ext"] = self.f_ext
-        self._command.value = self.setpoint(a, t)
-        cost = 0.0
-        for k in range(self.substeps):
-            loop.advance(1)
-            cost = cost + self.cost_rate(loop.bus["x"], loop.bus["u"], np.asarray(t) + (k + 1) * dt_phys) * dt_phys
-        return loop.bus["x"].copy(), loop.bus["u"].copy(), cost
-
-    def start_stack(self, x, rng, idx=None):
-        """(Re)start the inner loops: all vehicles, or only those in ``idx`` (the others keep flying)."""
-        if self.level is ActionLevel.MOTORS:
-            return
-        if idx is None or self._stack is None:
-            self._stack = None
-            self.stack().start(x, rng, log=False)
-            return
-        for b in self._stack.blocks:
-            if hasattr(b, "reset_indices"):
-                b.reset_indices(idx)
+    def lift(self, e):
+        e = np.asarray(e, float)
+        return e if e.shape[-1] == 13 else self.nominal_model.from_error_state(e)

@@ -17,8 +17,8 @@ import numpy as np
 from .._validate import HoverlabError, positive
 from ._baselines import evaluate, lqr_gain, standard_evaluation_states
 from ._policies import LinearPolicy
-from ._quad_task import QuadTask
-from ._task import ActionLevel, PlanarTask
+from ..engine import ActionLevel
+from ._task import PlanarTask, QuadTask
 
 
 @dataclass

@@ -7,7 +7,7 @@ import scipy.linalg
 
 from .._block import Block
 from .._validate import HoverlabError, positive
-from ..analysis import linearize
+from ..models import linearize
 from ..models import PlanarQuadrotor, Quadrotor, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..sim import c2d
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from enum import Enum
 from typing import Callable
 
 import numpy as np
@@ -11,12 +10,7 @@ import scipy.linalg
 from .._validate import as_matrix, choice, positive
 
 
-class Method(str, Enum):
-    """Fixed-step integration methods; :data:`ORDER` gives each one's global order of accuracy."""
-
-    EULER = "euler"
-    SEMI_IMPLICIT = "semi_implicit"
-    RK4 = "rk4"
+from ..engine._integrate import Method  # noqa: E402  (one enum for the engine and the simulators)
 
 
 #: global order of accuracy of each method (measured in the tests against ``expm``)

@@ -122,7 +122,7 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
 
 
 def _check_linear_feedback(model, controller, dt, method):
-    from ..analysis import linearize  # local: analysis depends on sim
+    from ..models import linearize
 
     K = np.asarray(controller.K, float)
     if K.ndim != 2 or K.shape != (model.nu, model.nx):

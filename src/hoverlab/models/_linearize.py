@@ -6,7 +6,8 @@ import numpy as np
 import scipy.optimize
 
 from .._validate import HoverlabError
-from ..models import Model, Quadrotor
+from ._base import Model
+from ._quadrotor import Quadrotor
 
 _COMPLEX_STEP = 1e-30
 
