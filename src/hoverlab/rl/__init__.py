@@ -48,3 +48,4 @@ def _register():
 
 
 _register()
+from ._mpc_policies import mpc_policy as mpc_policy, scheduled_policy as scheduled_policy  # noqa: E402
