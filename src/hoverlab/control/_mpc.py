@@ -118,7 +118,7 @@ class LinearMPC:
         self._u_start = nx_all  # index of u_0 in z
         self.solver = osqp.OSQP()
         self.solver.setup(P=sp.triu(H, format="csc"), q=np.zeros(H.shape[0]), A=sp.csc_matrix(sp.vstack(rows)),
-                          l=self._l, u=self._u, eps_abs=eps, eps_rel=eps, max_iter=max_iter, polish=polish,
+                          l=self._l, u=self._u, eps_abs=eps, eps_rel=eps, max_iter=max_iter, polishing=polish,
                           warm_starting=True, verbose=False)
         self._solved_code = osqp.SolverStatus.OSQP_SOLVED
         self._infeasible_codes = {osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE,

@@ -1,0 +1,137 @@
+"""The lectures' sections built from the studies' stored numbers, so the text and the results cannot drift.
+
+``python -m hoverlab.studies`` runs the studies, stores their JSON next to the figures and (re)writes these
+sections at the end of ``Lectures/Lec05_LQR/README.md`` and ``Lectures/Lec01_Robotics/README.md``; the tests
+check that the text is this rendering of the stored results.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+from ._roa import ROAConfig
+
+LEC05 = "## Vá giới hạn của LQR"
+LEC01 = "## Đo: mức cắm policy và khoảng cách sim-to-real"
+
+
+def _pct(v):
+    return f"{100 * v:.0f} %"
+
+
+def _lec05(docs):
+    p, d, g = docs["lec05_roa_planar.json"], docs["lec05_roa_3d.json"], docs["lec05_reality_gap.json"]
+    fp, fd = p["fraction_recovered"], d["fraction_recovered"]
+    pk = p["peak_command_over_limit"]
+    a = p["aggressive"]
+    n_p = len(p["tilts_rad"]) * len(p["offsets_m"])
+    n_d = len(d["tilts_rad"]) * len(d["offsets_m"])
+    ms = p["mpc_stats"]
+    cp = p["median_cost_common"]
+    return f"""{LEC05}
+
+Ba giới hạn ở mục 3.4, đo bằng `hoverlab.studies` (chạy lại: `python -m hoverlab.studies`; CLI:
+`hoverlab realitygap`). Ba cách vá đều chạy được: `hoverlab.control.GainScheduled` (gain LQR thiết kế tại
+một lưới góc nghiêng rồi nội suy), `hoverlab.control.MPC` (QP thưa giải bằng OSQP, ràng buộc lực rotor
+`[0, f_max]` và góc nghiêng, warm-start, chi phí cuối = `P` của LQR nên khi không ràng buộc nào chạm nó
+*chính là* LQR), và chỉnh lại gain trên các xe ngẫu nhiên thực tế. Cả ba cũng là policy baseline cho môi
+trường: `hoverlab.rl.mpc_policy(env)`, `hoverlab.rl.scheduled_policy(env)`.
+
+### Miền hút: LQR + bão hòa, gain scheduling, MPC
+
+Lưới góc nghiêng ban đầu × lệch ngang ban đầu, bay {ROAConfig().T:g} s, "về hover" = cách đích < 0.1 m, nghiêng
+< 0.1 rad, không tụt quá 1 m dưới độ cao đích.
+
+| xe | số điểm | LQR + bão hòa | gain scheduling | MPC (thrust + tilt) |
+|---|---|---|---|---|
+| phẳng | {n_p} | {_pct(fp['lqr'])} | {_pct(fp['scheduled'])} | {_pct(fp['mpc'])} |
+| 3D | {n_d} | {_pct(fd['lqr'])} | {_pct(fd['scheduled'])} | {_pct(fd['mpc'])} |
+
+Lực rotor *lệnh* lớn nhất trên xe phẳng: LQR {pk['lqr']:.3g}× `f_max`, gain scheduling {pk['scheduled']:.3g}×, MPC
+{pk['mpc']:.3g}× (MPC không bao giờ đòi quá giới hạn). Trên các điểm cả ba cùng về được, cost trung vị là
+{cp['lqr']:.3g} (LQR), {cp['scheduled']:.3g} (scheduling), {cp['mpc']:.3g} (MPC). MPC rơi về LQR bão hòa ở
+{ms['fallbacks']} trên {ms['steps']} bước (QP vô nghiệm vì xe xuất phát đã nghiêng quá giới hạn tilt) — được đếm
+và ghi vào log (`mpc_fallbacks`), không bao giờ im lặng.
+
+Trường hợp khó: xuất phát nghiêng {a['tilt_rad']:g} rad, lệch {a['offset_m']:g} m — LQR + bão hòa
+{'về được' if a['recovered']['lqr'] else 'không về được'} (nó đòi {a['peak_command_over_limit']['lqr']:.3g}× `f_max`
+và nghiêng quá mức), gain scheduling {'về được' if a['recovered']['scheduled'] else 'không về được'}, MPC
+{'về được' if a['recovered']['mpc'] else 'không về được'}.
+
+![miền hút, xe phẳng](figures/lec05_roa_planar.png)
+![miền hút, xe 3D](figures/lec05_roa_3d.png)
+
+### Khoảng cách thực tế của Lab 1
+
+Gain LQR mà `hoverlab export` xuất cho Crazyflie, bay trên xe "thực tế" (motor trễ bậc nhất 30 ms, trễ đo
+3 ms + trễ chấp hành 2 ms, PWM 8 bit qua đường cong PWM→lực phi tuyến, pin sụt, nhiễu và bias cảm biến,
+khối lượng ±10 %):
+
+| | cost | RMS vị trí [mm] |
+|---|---|---|
+| mô hình danh nghĩa | {g['nominal_cost']:.3g} | {1e3 * g['nominal_rms_m']:.0f} |
+| xe thực tế, gain xuất ra | {g['realistic_cost']:.3g} | {1e3 * g['realistic_rms_m']:.0f} |
+| xe thực tế (bộ mới), gain chỉnh lại | {g['retuned_cost']:.3g} | {1e3 * g['retuned_rms_m']:.0f} |
+
+Gain "tối ưu" mất ×{g['degradation']:.2f} cost. Chỉnh lại (R × {g['retune']['R_scale']:g}, biên vị trí
+Bryson × {g['retune']['position_scale']:g}), chọn trên một bộ xe ngẫu nhiên và kiểm tra trên bộ khác, lấy lại
+{_pct(g['recovered_share'])} phần mất. Phần lớn mất mát là sai trim (khối lượng, đường cong lực): gain xuất ra
+được nới R để motor không bão hòa, nên vị trí "mềm" và lệch tĩnh lớn.
+
+![khoảng cách thực tế](figures/lec05_reality_gap.png)
+
+### Đáp án có số cho câu 4 của checklist
+
+*Ba giới hạn của LQR và hướng vá?*
+1. **Chỉ đúng quanh điểm tuyến tính hóa** → gain scheduling: trên xe 3D miền hút tăng từ {_pct(fd['lqr'])}
+   lên {_pct(fd['scheduled'])} (xe phẳng: {_pct(fp['lqr'])} → {_pct(fp['scheduled'])}), vì gain ở góc nghiêng
+   biết rằng lực đẩy nghiêng cũng đẩy ngang.
+2. **Không thấy ràng buộc cứng** → MPC: lệnh luôn trong `[0, f_max]` ({pk['mpc']:.3g}× so với {pk['lqr']:.3g}× của
+   LQR), và điểm lệch {a['offset_m']:g} m mà LQR làm rơi thì MPC đưa về.
+3. **Chỉ tốt bằng mô hình** → chỉnh lại / robust trên các xe ngẫu nhiên: cost ×{g['degradation']:.2f} trên xe
+   thực tế, chỉnh lại lấy lại {_pct(g['recovered_share'])}; residual RL là bước tiếp theo.
+"""
+
+
+def _lec01(docs):
+    d = docs["lec01_plugin_levels.json"]
+    rows = ["| bài | mức cắm | RMS danh nghĩa [mm] | RMS xe thực tế [mm] | tỉ lệ |", "|---|---|---|---|---|"]
+    for task, levels in d["rms_m"].items():
+        for lv, (nom, real) in levels.items():
+            rows.append(f"| {task} | {lv} | {1e3 * nom:.1f} | {1e3 * real:.1f} | ×{real / nom:.2f} |")
+    table = "\n".join(rows)
+    risky = ", ".join(f"{task}: **{lv}**" for task, lv in d["riskiest"].items())
+    return f"""{LEC01}
+
+Câu 3 của checklist, đo bằng `hoverlab.studies.plugin_levels`: cùng bài hover (xuất phát lệch 0.2 m) và bám
+đường tròn, giải bằng policy baseline của từng mức — waypoint (10 Hz, cascade PID của firmware bên dưới),
+attitude (bộ điều khiển vị trí 50 Hz, vòng attitude 500 Hz bên dưới), motors (LQR 100 Hz xuất thẳng lực
+rotor) — trên mô hình danh nghĩa rồi trên xe "thực tế" của Lec05 (motor trễ, trễ đo/chấp hành, PWM, pin sụt,
+nhiễu/bias, khối lượng ±10 %).
+
+{table}
+
+Mức suy giảm lớn nhất: {risky}. Policy ở mức motor phải tự gánh trễ motor, đường cong PWM và pin sụt ở 100 Hz;
+ở mức attitude và waypoint vòng attitude 500 Hz của firmware hấp thụ phần lớn. Phần còn lại ở mọi mức là sai
+trim (khối lượng, lực) — không mức nào thiếu khâu I xóa được.
+
+![mức cắm](figures/lec01_plugin_levels.png)
+"""
+
+
+def render(section: str, docs: dict) -> str:
+    """The section ``section`` (one of :data:`LEC05`, :data:`LEC01`) from the stored study documents."""
+    if section == LEC05:
+        return _lec05(docs)
+    if section == LEC01:
+        return _lec01(docs)
+    raise ValueError(f"unknown section {section!r}; expected {LEC05!r} or {LEC01!r}")
+
+
+def write_section(readme, section: str, docs: dict) -> pathlib.Path:
+    """Replace (or append) ``section`` at the end of ``readme``."""
+    readme = pathlib.Path(readme)
+    text = readme.read_text(encoding="utf-8")
+    head = text.split(section, 1)[0].rstrip("\n")
+    readme.write_text(head + "\n\n" + render(section, docs).strip() + "\n", encoding="utf-8")
+    return readme
