@@ -34,3 +34,4 @@ from .._registry import SPECS as _SPECS, max_episode_steps as max_episode_steps,
 ENV_IDS = tuple(_SPECS) + ("hoverlab/PlanarHoverLQ-v0",)
 
 _register_all()
+from ._mpc_policies import mpc_policy as mpc_policy, scheduled_policy as scheduled_policy  # noqa: E402
