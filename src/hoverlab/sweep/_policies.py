@@ -70,9 +70,14 @@ def make_policy(spec, env):
 
 def from_file(env, path: str, **_train):
     """A saved policy (``.npz`` from ``hoverlab train``, ``.zip`` from Stable-Baselines3)."""
+    from types import SimpleNamespace
+
     from ..rl import load_policy
 
-    return load_policy(path, env)
+    # load_policy checks the file against one env's spaces; the batched env's are per sub-env
+    single = SimpleNamespace(observation_space=env.single_observation_space, action_space=env.single_action_space,
+                             unwrapped=env.unwrapped)
+    return load_policy(path, single)
 
 
 def lqr(env, q_scale: float = 1.0, r_scale: float = 1.0, Q=None, R=None):

@@ -28,10 +28,10 @@ def _rows(table, v):
     return {k: col[sel][order] for k, col in table.items()}
 
 
-def summarize(result, worst: int = 5) -> dict:
+def summarize(result, worst: int = 5, table=None) -> dict:
     """Per policy: episodes, success rate (95 % Wilson interval), crash rate, cost quantiles, the
     per-scenario cost ratio to the baseline, and the ``worst`` scenarios (highest ratio, or cost)."""
-    table = result.table()
+    table = result.table() if table is None else table
     swept = result.spec.swept
     base = _rows(table, result.baseline) if result.baseline is not None else None
     out = []
@@ -99,14 +99,14 @@ def _bins(x: np.ndarray, nbins: int = 10):
     return centers, [which == b for b in range(edges.size - 1)]
 
 
-def figures(result) -> dict[str, str]:
+def figures(result, table=None) -> dict[str, str]:
     """Name -> base64 PNG: success rate against each swept parameter; cost distributions."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    table = result.table()
+    table = result.table() if table is None else table
     swept = result.spec.swept
     rows = [_rows(table, v) for v in range(len(result.policies))]
     figs = {}
@@ -169,7 +169,8 @@ def figures(result) -> dict[str, str]:
 
 def write_report(result, path=None) -> pathlib.Path:
     """``report.html`` in the sweep's folder (or ``path``): summary, worst scenarios, figures; one file."""
-    summary = summarize(result)
+    table = result.table()
+    summary = summarize(result, table=table)
     path = pathlib.Path(path) if path else result.root / "report.html"
     esc = html.escape
     parts = ["<!doctype html><html lang='en'><head><meta charset='utf-8'><title>hoverlab sweep</title>",
@@ -198,7 +199,7 @@ def write_report(result, path=None) -> pathlib.Path:
             cells = [w[k] if not isinstance(w[k], float) else f"{w[k]:.4g}" for k in keys]
             parts.append("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in cells) + "</tr>")
         parts.append("</table>")
-    for name, data in figures(result).items():
+    for name, data in figures(result, table).items():
         parts.append(f"<h2>{esc(name.replace('_', ' '))}</h2><img src='data:image/png;base64,{data}' alt='{name}'>")
     parts.append("</body></html>")
     path.write_text("\n".join(parts), encoding="utf-8")

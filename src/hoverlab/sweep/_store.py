@@ -63,12 +63,16 @@ class SweepStore:
             if old.get("digest") != doc["digest"]:
                 raise HoverlabError(f"{self.root} holds another sweep (spec digest {old.get('digest')}, this one "
                                     f"{doc['digest']}); choose another --out, or --overwrite to start afresh")
+            self._clean()
             return
         if overwrite and self.chunks.exists():
             for f in self.chunks.glob("*.parquet"):
                 f.unlink()
         self.chunks.mkdir(parents=True, exist_ok=True)
         _atomic_write(path, lambda tmp: pathlib.Path(tmp).write_text(json.dumps(doc, indent=2), encoding="utf-8"))
+        self._clean()
+
+    def _clean(self) -> None:
         for stale in self.chunks.glob(".*.tmp"):  # half-written chunks of an earlier, interrupted run
             stale.unlink(missing_ok=True)
 
