@@ -139,7 +139,8 @@ def test_lqr_weights_scaled_together_leave_the_gain_unchanged():
 
 def test_two_workers_give_the_same_results(reference, tmp_path):
     spec, ref = reference
-    result = run_sweep(spec, tmp_path, LocalExecutor(2), progress=False)
+    with LocalExecutor(2) as pool:
+        result = run_sweep(spec, tmp_path, pool, progress=False)
     assert result.computed == len(expected_chunks(spec))
     assert_same_table(result.table(), ref)
 

@@ -37,7 +37,11 @@ def run(args) -> int:
         executor = RayExecutor(address=args.address, num_cpus=args.workers)
     else:
         executor = LocalExecutor(args.workers)
-    result = run_sweep(spec, args.out, executor, overwrite=args.overwrite, progress=not args.json)
+    try:
+        result = run_sweep(spec, args.out, executor, overwrite=args.overwrite, progress=not args.json)
+    finally:
+        if isinstance(executor, LocalExecutor):
+            executor.close()
     summary = summarize(result)
     report = None if args.no_report else write_report(result)
     if args.json:

@@ -24,38 +24,54 @@ def _ignore_sigint():  # Ctrl-C is the parent's to handle; workers are stopped b
 
 
 class LocalExecutor:
-    """``workers`` processes on this machine (default: all cores); ``workers=1`` runs in this process."""
+    """``workers`` processes on this machine (default: all cores); ``workers=1`` runs in this process.
+
+    The worker processes start on the first :meth:`run` and stay up for later ones (a grid of sweeps pays
+    their start-up, about one ``import hoverlab``, once) until :meth:`close` or the end of a ``with`` block.
+    """
 
     def __init__(self, workers: int | None = None):
         n = (os.cpu_count() or 1) if workers is None else workers
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise HoverlabError(f"workers must be a positive integer, got {workers!r}")
         self.workers = n
+        self._pool = None
 
     def describe(self) -> str:
         return f"local, {self.workers} worker{'s' if self.workers > 1 else ''}"
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
     def run(self, fn: Callable, shared: tuple, items: Iterable) -> Iterator:
         items = list(items)
-        if self.workers == 1 or len(items) <= 1:
+        if self.workers == 1 or (len(items) <= 1 and self._pool is None):
             for item in items:
                 yield item, fn(*shared, item)
             return
-        for k, v in _WORKER_ENV.items():  # inherited by the spawned workers
-            os.environ.setdefault(k, v)
-        # spawn, not fork: a forked child inherits the parent's threads (BLAS, progress bar) half-stopped
-        pool = cf.ProcessPoolExecutor(min(self.workers, len(items)), mp_context=multiprocessing.get_context("spawn"),
-                                      initializer=_ignore_sigint)
-        futures = {pool.submit(fn, *shared, item): item for item in items}
+        if self._pool is None:
+            for k, v in _WORKER_ENV.items():  # inherited by the spawned workers
+                os.environ.setdefault(k, v)
+            # spawn, not fork: a forked child inherits the parent's threads (BLAS, progress bar) half-stopped
+            self._pool = cf.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                                initializer=_ignore_sigint)
+        futures = {self._pool.submit(fn, *shared, item): item for item in items}
         try:
             for fut in cf.as_completed(futures):
                 yield futures[fut], fut.result()
-        except BaseException:
+        except BaseException:  # Ctrl-C, a failed chunk: stop the rest; what was written stays written
             for fut in futures:
                 fut.cancel()
+            self.close()
             raise
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
 
 
 class RayExecutor:

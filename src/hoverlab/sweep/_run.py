@@ -102,7 +102,9 @@ def run_sweep(spec, out, executor=None, *, overwrite: bool = False, progress: bo
     add logging or fault injection). Ctrl-C stops after writing what has finished.
     """
     spec = _as_spec(spec)
-    executor = executor or LocalExecutor()
+    if executor is None:
+        with LocalExecutor() as executor:
+            return run_sweep(spec, out, executor, overwrite=overwrite, progress=progress, chunk_fn=chunk_fn)
     store = SweepStore(out)
     policies, baseline = plan_policies(spec)
     store.open(spec, [p.as_doc() for p in policies], overwrite=overwrite)
