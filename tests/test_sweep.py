@@ -63,6 +63,7 @@ def assert_same_table(a, b):
     ({"env": "hoverlab/QuadHover-v0"}, "env"),
     ({"env_kwargs": {"randomization": None}}, "env_kwargs.randomization"),
     ({"success_tolerance": -1}, "success_tolerance"),
+    ({"policy": "pid", "env_kwargs": {"action_level": "attitude"}}, "baseline: LQR acts on rotor thrusts"),
 ])
 def test_bad_specs_name_the_field(doc, field):
     with pytest.raises(HoverlabError, match=field.replace("[", r"\[").replace("]", r"\]")):

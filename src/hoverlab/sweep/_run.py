@@ -165,7 +165,10 @@ def _run_chunks(executor, chunk_fn, spec, policies, todo):
 def _progress(enabled: bool, total: int, initial: int, executor):
     if not enabled:
         return None
-    from tqdm.auto import tqdm
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # the progress bar is a convenience: without tqdm the sweep runs silently
+        return None
 
     return tqdm(total=total, initial=initial, unit="ep", unit_scale=True, desc=f"sweep [{executor.describe()}]",
                 file=sys.stderr, smoothing=0.1)

@@ -216,6 +216,12 @@ class SweepSpec:
         object.__setattr__(self, "policy", _policy("policy", self.policy))
         if self.baseline is not None:
             object.__setattr__(self, "baseline", _policy("baseline", self.baseline))
+        level = str(self.env_kwargs.get("action_level", "motors"))
+        for name in ("policy", "baseline"):
+            p = getattr(self, name)
+            if p is not None and p.kind == "lqr" and level != "motors":
+                raise HoverlabError(f"{name}: LQR acts on rotor thrusts; at action_level {level!r} use 'pid' "
+                                    f"(the cascade is the baseline there), or baseline = 'none'")
         if not isinstance(self.scenarios, dict):
             raise HoverlabError(f"scenarios must be a table of parameter -> value or law, got {self.scenarios!r}")
         scen = {}
