@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "rl": "rl",
     "train": "train",
     "realitygap": "realitygap",
+    "sweep": "sweep",
 }
 
 
