@@ -26,7 +26,8 @@ class HoverVectorEnv(VectorEnv):
     sub-environment draws its own vehicle from the domain randomization at every reset. Autoreset follows
     Gymnasium's default ``NEXT_STEP`` mode: the step after an episode ends returns that sub-environment's first
     observation of the next episode, with reward 0 and both flags False, ignoring its action. ``infos`` holds
-    ``cost`` (per sub-environment) on every step.
+    ``cost`` (per sub-environment) on every step. ``reset(options=...)`` may declare the episode's vehicles
+    instead of drawing them: ``{"vehicles": {"mass": (N,), ...scale factors}, "wind": (N, 2|3) N, "x0": (N, nx)}``.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -46,7 +47,8 @@ class HoverVectorEnv(VectorEnv):
         self.task = cls(self.num_envs, **kwargs)
         self.max_steps = episode_steps(self.task.level, seconds if episode_seconds is None else episode_seconds,
                                        self.task.control_hz)
-        if max_episode_steps is not None and int(max_episode_steps) != self.max_steps:
+        # gymnasium.make_vec passes the registered limit; an explicit episode_seconds overrides it
+        if max_episode_steps is not None and episode_seconds is None and int(max_episode_steps) != self.max_steps:
             raise HoverlabError(f"max_episode_steps = {max_episode_steps} disagrees with the task's episode length "
                                 f"({self.max_steps} steps at the {self.task.level.value} level); pass episode_seconds "
                                 f"instead")
@@ -68,17 +70,47 @@ class HoverVectorEnv(VectorEnv):
     def reset(self, *, seed=None, options=None):
         if seed is not None:
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
-        if options:
-            raise ValueError(f"unknown reset options {sorted(options)}; HoverVectorEnv takes none")
+        options = dict(options or {})
+        unknown = set(options) - {"x0", "vehicles", "wind"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['vehicles', 'wind', 'x0']")
         rng, task = self.np_random, self.task
-        if task.randomization is not None:
+        if "vehicles" in options or "wind" in options:
+            self._declare_vehicles(options.get("vehicles", {}), options.get("wind"))
+        elif task.randomization is not None:
             task.sample_vehicles(rng)
-        task.start(task.lift(task.initial_states(rng, self.num_envs)))
+        if "x0" in options:
+            x0 = np.asarray(options["x0"], float)
+            if x0.ndim != 2 or x0.shape[0] != self.num_envs or x0.shape[1] not in (task.nx, task.n_err) \
+                    or not np.all(np.isfinite(x0)):
+                raise ValueError(f"options['x0'] must be finite, of shape ({self.num_envs}, {task.nx}) or "
+                                 f"({self.num_envs}, {task.n_err}) (the error state), got shape {x0.shape}")
+            task.start(task.lift(x0))
+        else:
+            task.start(task.lift(task.initial_states(rng, self.num_envs)))
         self.steps = np.zeros(self.num_envs, dtype=int)
         self.prev_action = np.zeros((self.num_envs, task.action_dim))
         self.needs_reset = np.zeros(self.num_envs, dtype=bool)
         task.refresh(0.0)
         return task.observation(rng), {}
+
+    def _declare_vehicles(self, vehicles, wind):
+        """Set the sub-environments' vehicles from declared scale factors (a sweep's scenarios)."""
+        task, n = self.task, self.num_envs
+        if not isinstance(vehicles, dict) or set(vehicles) - {"mass", "inertia", "arm", "motor"}:
+            raise ValueError("options['vehicles'] must be a dict of scale factors with keys among mass, inertia, arm, "
+                             f"motor, got {vehicles!r}")
+        factors = {}
+        for k in ("mass", "inertia", "arm", "motor"):
+            v = np.broadcast_to(np.asarray(vehicles.get(k, 1.0), float), (n,))
+            if not np.all(np.isfinite(v) & (v > 0)):
+                raise ValueError(f"options['vehicles'][{k!r}] must be positive finite scale factors, got {v}")
+            factors[k] = v
+        w = np.zeros((n, task.wind_dim)) if wind is None else np.broadcast_to(np.asarray(wind, float),
+                                                                               (n, task.wind_dim))
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"options['wind'] must be finite forces (N), shape ({n}, {task.wind_dim})")
+        task.set_vehicles(wind=w, **factors)
 
     def step(self, actions):
         if self.steps is None:

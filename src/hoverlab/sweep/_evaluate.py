@@ -59,20 +59,14 @@ def _evaluate_chunk(spec: SweepSpec, policy: PolicySpec, scenarios: dict[str, np
     """Run one episode per scenario, all in one batched env; returns the result columns
     (:data:`RESULT_COLUMNS`), one entry per scenario.
 
-    The scenarios are put into the env through its task (``env.unwrapped.task.set_vehicles`` and the
-    initial states): the batched env's public randomization draws vehicles itself, while a sweep must
-    declare them. That is the one place that reaches below the public API.
+    The scenarios go in through the vector env's reset options (declared vehicles, wind and initial states).
     """
     n = len(scenarios["mass"])
     env = gym.make_vec(spec.env, num_envs=n, vectorization_mode="vector_entry_point", **spec.env_kwargs)
     task = env.unwrapped.task
-    task.set_vehicles(**{k: scenarios[k] for k in FACTORS},
-                      wind=np.stack([scenarios["wind_y"], scenarios["wind_z"]], axis=1))
-    env.reset(seed=seed)
-    x0 = task.lift(np.stack([scenarios[k] for k in INITIAL_STATE], axis=1) + task.target(0.0))
-    env.x = x0
-    task.start_stack(x0, env.np_random)
-    obs = task.observe(x0, np.zeros(n), env.np_random)
+    x0 = np.stack([scenarios[k] for k in INITIAL_STATE], axis=1) + task.target(0.0)[:, :task.nx]
+    obs, _ = env.reset(seed=seed, options={"vehicles": {k: scenarios[k] for k in FACTORS}, "x0": x0,
+                                           "wind": np.stack([scenarios["wind_y"], scenarios["wind_z"]], axis=1)})
     act = make_policy(policy, env)
 
     cost = np.zeros(n)
