@@ -140,7 +140,7 @@ def test_pid_filter_and_reset():
         PID(1.0, anti_windup="magic")
     with pytest.raises(HoverlabError, match="dt"):
         PID(1.0, dt=0)
-    with pytest.raises(HoverlabError, match="non-finite"):
+    with pytest.raises(HoverlabError, match="setpoint must contain only finite"):
         PID(1.0).update(np.nan, 0.0)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.optimize
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, InputTypeError, as_array, callable_, describe, scalar
 from ..models import Model, Quadrotor
 
 _COMPLEX_STEP = 1e-30
@@ -16,7 +16,10 @@ def jacobian(fun, z: np.ndarray) -> np.ndarray:
 
     Falls back to central differences when ``fun`` does not accept complex input.
     """
-    z = np.asarray(z, float)
+    callable_("fun", fun, "fun(z) -> array")
+    z = as_array("z", z)
+    if z.ndim != 1:
+        raise HoverlabError(f"z must be a 1-D point, got shape {z.shape}", "z")
     n = z.size
     try:
         probe = z[None, :] + 1j * _COMPLEX_STEP * np.eye(n)
@@ -31,7 +34,13 @@ def jacobian(fun, z: np.ndarray) -> np.ndarray:
     return ((plus - minus) / (2 * h[:, None])).T
 
 
+def _check_model(model):
+    if not isinstance(model, Model):
+        raise InputTypeError(f"model must be a hoverlab model (hoverlab.models), got {describe(model)}", "model")
+
+
 def _operating_point(model: Model, x, u):
+    _check_model(model)
     if x is None or u is None:
         x_eq, u_eq = model.equilibrium()
         x = x_eq if x is None else x
@@ -73,8 +82,12 @@ def trim(model: Model, x=None, u_guess=None, tol: float = 1e-9) -> tuple[np.ndar
     ``x`` defaults to the model's natural equilibrium state (hover). Raises when no admissible input
     makes ``x`` an equilibrium (e.g. a tilted quadrotor, or hover beyond the thrust limit).
     """
+    _check_model(model)
+    tol = scalar("tol", tol, low=0.0, low_open=True)
     x_eq, u_eq = model.equilibrium()
     x = x_eq if x is None else model.check_state(x, "x")
+    if x.ndim != 1:
+        raise HoverlabError(f"x must be a single state of shape ({model.nx},), got shape {x.shape}", "x")
     u0 = u_eq if u_guess is None else model.check_input(u_guess, "u_guess")
     lo, hi = np.broadcast_arrays(model.u_min, model.u_max)
     u0 = np.clip(u0, lo, hi)

@@ -8,7 +8,14 @@ from enum import Enum
 import numpy as np
 import scipy.linalg
 
-from .._validate import as_matrix
+from .._validate import HoverlabError, ShapeError, as_matrix, scalar
+
+
+def _square(name, A):
+    A = as_matrix(name, A)
+    if A.shape[0] != A.shape[1]:
+        raise ShapeError(f"{name} must be square (n x n), got {A.shape[0]}x{A.shape[1]}", name)
+    return A
 
 
 class StabilityClass(str, Enum):
@@ -33,7 +40,7 @@ class Mode:
 
 def modes(A) -> list[Mode]:
     """Modes of a continuous-time ``A`` sorted from slowest to fastest."""
-    eig = np.linalg.eigvals(as_matrix("A", A))
+    eig = np.linalg.eigvals(_square("A", A))
     out = []
     for lam in sorted(eig, key=lambda z: (abs(z.real), abs(z.imag))):
         wn = abs(lam)
@@ -49,7 +56,8 @@ def classify(A, tol: float = 1e-9, discrete: bool = False) -> StabilityClass:
     An eigenvalue on the boundary (|Re| <= tol, or ||z| - 1| <= tol) counts as marginal only if it is
     semisimple; a Jordan block there (the double integrator's repeated zero) grows and is unstable.
     """
-    A = as_matrix("A", A)
+    A = _square("A", A)
+    tol = scalar("tol", tol, low=0.0)
     eig = np.linalg.eigvals(A)
     margin = np.abs(eig) - 1 if discrete else eig.real
     scale = max(1.0, np.max(np.abs(eig)))
@@ -89,9 +97,11 @@ def _scaled(A, B):
 
 def controllability(A, B, tol: float = 1e-9) -> Controllability:
     """Controllability of ``(A, B)`` by the PBH test on balanced, column-normalized matrices."""
-    A = as_matrix("A", A)
+    A = _square("A", A)
     n = A.shape[0]
-    B = as_matrix("B", B, (n, np.shape(B)[1] if np.ndim(B) == 2 else 1), what=f" (A is {n}x{n})")
+    B = as_matrix("B", B)
+    if B.shape[0] != n:
+        raise ShapeError(f"B must have {n} rows (A is {n}x{n}), got {B.shape[0]}x{B.shape[1]}", "B")
     As, Bs = _scaled(A, B)
     eig = np.linalg.eigvals(As)
     scale = max(1.0, np.linalg.norm(As, 2))
@@ -111,8 +121,12 @@ def controllability(A, B, tol: float = 1e-9) -> Controllability:
 
 def observability(A, C, tol: float = 1e-9) -> Controllability:
     """Observability of ``(A, C)``: controllability of ``(A^T, C^T)``."""
-    A = as_matrix("A", A)
-    return controllability(A.T, as_matrix("C", C).T, tol)
+    A = _square("A", A)
+    C = as_matrix("C", C)
+    if C.shape[1] != A.shape[0]:
+        raise ShapeError(f"C must have {A.shape[0]} columns (A is {A.shape[0]}x{A.shape[0]}), got "
+                         f"{C.shape[0]}x{C.shape[1]}", "C")
+    return controllability(A.T, C.T, tol)
 
 
 def _distinct(eig, tol=1e-7):

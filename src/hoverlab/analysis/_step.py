@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._validate import HoverlabError, as_matrix
+from .._validate import HoverlabError, ShapeError, as_array, as_matrix, integer, scalar
 from ..sim import c2d
 from ._stability import StabilityClass, classify
 
@@ -47,12 +47,16 @@ def step_metrics(t, y, final: float | None = None, reference: float | None = Non
     ``final`` defaults to the last sample (pass the DC gain when known); ``band`` is the settling
     band as a fraction of the step size ``|final - y0|``.
     """
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
+    t = as_array("t", t, what=" (s)")
+    y = as_array("y", y)
     if t.ndim != 1 or y.shape != t.shape or t.size < 3:
-        raise HoverlabError(f"t and y must be 1-D of the same length >= 3, got {t.shape} and {y.shape}")
-    y0 = float(y[0]) if y0 is None else float(y0)
-    yf = float(y[-1]) if final is None else float(final)
+        raise ShapeError(f"t and y must be 1-D of the same length >= 3, got {t.shape} and {y.shape}", "y")
+    if np.any(np.diff(t) <= 0):
+        raise HoverlabError("t must be strictly increasing times (s)", "t")
+    band = scalar("band", band, low=0.0, high=1.0, low_open=True, high_open=True)
+    y0 = float(y[0]) if y0 is None else scalar("y0", y0)
+    yf = float(y[-1]) if final is None else scalar("final", final)
+    reference = None if reference is None else scalar("reference", reference)
     size = yf - y0
     if size == 0:
         raise HoverlabError("the response has zero step size (final == initial); metrics are undefined")
@@ -101,9 +105,27 @@ def step_response(A, B, C=None, D=None, input_index: int = 0, output_index: int 
     doubles until the response has stayed in the band over the last half of it."""
     A = as_matrix("A", A)
     n = A.shape[0]
-    B = np.asarray(B, float).reshape(n, -1)[:, [input_index]]
-    C = np.eye(n)[[output_index]] if C is None else np.asarray(C, float).reshape(-1, n)[[output_index]]
-    D = 0.0 if D is None else float(np.asarray(D, float).reshape(C.shape[0] if np.ndim(D) else 1, -1).flat[0])
+    if A.shape != (n, n):
+        raise ShapeError(f"A must be square (n x n, 1/s), got {A.shape[0]}x{A.shape[1]}", "A")
+    B = as_array("B", B)
+    B = B[:, None] if B.ndim == 1 else B
+    if B.ndim != 2 or B.shape[0] != n:
+        raise ShapeError(f"B must have {n} rows (A is {n}x{n}), got shape {B.shape}", "B")
+    input_index = integer("input_index", input_index, low=0, high=B.shape[1] - 1, what=" (a column of B)")
+    B = B[:, [input_index]]
+    C_full = np.eye(n) if C is None else as_array("C", C)
+    C_full = C_full[None] if C_full.ndim == 1 else C_full
+    if C_full.ndim != 2 or C_full.shape[1] != n:
+        raise ShapeError(f"C must have {n} columns (A is {n}x{n}), got shape {C_full.shape}", "C")
+    output_index = integer("output_index", output_index, low=0, high=C_full.shape[0] - 1,
+                           what=" (a row of C, or a state when C is None)")
+    C = C_full[[output_index]]
+    D = 0.0 if D is None else float(as_array("D", D).ravel()[0])
+    band = scalar("band", band, low=0.0, high=1.0, low_open=True, high_open=True)
+    points = integer("points", points, low=10, high=10_000_000)
+    max_doublings = integer("max_doublings", max_doublings, low=0, high=60)
+    if T is not None:
+        T = scalar("T", T, unit="s", low=0.0, low_open=True)
     eig = np.linalg.eigvals(A)
     stable = classify(A) is StabilityClass.ASYMPTOTICALLY_STABLE
     if stable:

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import DivergenceError
+from .._validate import DivergenceError, HoverlabError, as_matrix, as_vector, integer
 from ..models import LinearModel, Model
 from ._linearize import linearize
 
@@ -44,9 +44,13 @@ def validity_map(model: Model, controller_gain: np.ndarray, tilts, offsets, T: f
     x_eq, u_eq = model.equilibrium()
     A, B = linearize(model, x_eq, u_eq)
     lin = LinearModel(A, B)
-    K = np.asarray(controller_gain, float)
-    w = np.ones(model.nx) if scale is None else np.asarray(scale, float)
-    tilts, offsets = np.asarray(tilts, float), np.asarray(offsets, float)
+    K = as_matrix("controller_gain", controller_gain, (model.nu, model.nx), what=" (inputs x states)")
+    w = np.ones(model.nx) if scale is None else as_vector("scale", scale, model.nx, what=" (one per state)")
+    if np.any(w <= 0):
+        raise HoverlabError(f"scale must be > 0 for every state, got {w}", "scale")
+    tilts, offsets = as_vector("tilts", tilts, what=" (rad)"), as_vector("offsets", offsets, what=" (m)")
+    tilt_index = integer("tilt_index", tilt_index, low=0, high=model.nx - 1)
+    offset_index = integer("offset_index", offset_index, low=0, high=model.nx - 1)
     err = np.full((tilts.size, offsets.size), np.nan)
     sat = np.zeros_like(err, dtype=bool)
     nl_ctrl, lin_ctrl = StateFeedback(K, x_eq, u_eq), StateFeedback(K)

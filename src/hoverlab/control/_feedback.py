@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from .._validate import HoverlabError, as_matrix
+from .._validate import HoverlabError, as_array, as_matrix, callable_, describe
 
 
 class StateFeedback:
@@ -19,13 +19,13 @@ class StateFeedback:
     def __init__(self, K, x_ref=None, u_ref=None, error: Callable[[np.ndarray], np.ndarray] | None = None):
         self.K = as_matrix("K", K)
         m, n = self.K.shape
-        self.x_ref = np.zeros(n) if x_ref is None else np.asarray(x_ref, float)
-        self.u_ref = np.zeros(m) if u_ref is None else np.asarray(u_ref, float)
-        if self.u_ref.shape[-1] != m:
-            raise HoverlabError(f"u_ref must have {m} entries (rows of K), got shape {self.u_ref.shape}")
-        if error is None and self.x_ref.shape[-1] != n:
-            raise HoverlabError(f"x_ref must have {n} entries (columns of K), got shape {self.x_ref.shape}")
-        self.error = error
+        self.x_ref = np.zeros(n) if x_ref is None else as_array("x_ref", x_ref)
+        self.u_ref = np.zeros(m) if u_ref is None else as_array("u_ref", u_ref)
+        if self.u_ref.ndim == 0 or self.u_ref.shape[-1] != m:
+            raise HoverlabError(f"u_ref must have {m} entries (rows of K), got shape {self.u_ref.shape}", "u_ref")
+        if error is None and (self.x_ref.ndim == 0 or self.x_ref.shape[-1] != n):
+            raise HoverlabError(f"x_ref must have {n} entries (columns of K), got shape {self.x_ref.shape}", "x_ref")
+        self.error = None if error is None else callable_("error", error, "error(x) -> dx")
 
     def __call__(self, t, x):
         dx = self.error(x) if self.error is not None else np.asarray(x) - self.x_ref
@@ -36,7 +36,9 @@ class OpenLoop:
     """An input schedule ``u(t)`` that ignores the state (or a constant input)."""
 
     def __init__(self, u):
-        self._u = u if callable(u) else (lambda t, _u=np.asarray(u, float): _u)
+        if u is None:
+            raise HoverlabError(f"u must be a function u(t) or a constant input, got {describe(u)}", "u")
+        self._u = u if callable(u) else (lambda t, _u=as_array("u", u): _u)
 
     def __call__(self, t, x):
         return np.asarray(self._u(t), float)

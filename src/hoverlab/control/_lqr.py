@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._validate import HoverlabError, as_matrix, as_vector, positive, symmetric_psd
+from .._validate import HoverlabError, ShapeError, as_array, as_matrix, as_vector, positive, scalar, symmetric_psd
 from ..analysis import controllability, observability
 
 
@@ -38,7 +38,7 @@ def _check_lqr_inputs(A, B, Q, R):
     n = A.shape[0]
     if A.shape != (n, n):
         raise HoverlabError(f"A must be square, got {A.shape[0]}x{A.shape[1]}")
-    B = np.asarray(B, float)
+    B = as_array("B", B)
     if B.ndim == 1:
         B = B[:, None]
     B = as_matrix("B", B)
@@ -78,7 +78,7 @@ def lqr(A, B, Q, R, dt: float | None = None) -> LQRResult:
         K = np.linalg.solve(R, B.T @ P)
         eig = np.linalg.eigvals(A - B @ K)
     else:
-        positive("dt", dt, unit="s")
+        dt = scalar("dt", dt, unit="s", low=0.0, low_open=True)
         Ad, Bd, Qd, Rd, Nd = sampled_data_weights(A, B, Q, R, dt)
         P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd, s=Nd)
         K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad + Nd.T)
@@ -111,14 +111,15 @@ def bryson(x_max, u_max) -> tuple[np.ndarray, np.ndarray]:
     Each entry is the largest acceptable deviation of that state or input in its own unit; ``inf``
     means "do not penalize" (weight 0; inputs must stay finite).
     """
-    x_max = np.asarray(x_max, float)
-    if x_max.ndim != 1 or np.any(np.isnan(x_max)) or np.any(x_max <= 0):
-        raise HoverlabError(f"x_max must be a vector of values > 0 (largest acceptable deviation of each state, "
-                            f"inf for none), got {x_max}")
-    u_max = np.asarray(u_max, float)
-    if u_max.ndim != 1 or not np.all(np.isfinite(u_max)) or np.any(u_max <= 0):
-        raise HoverlabError(f"u_max must be a vector of finite values > 0 (largest acceptable input of each "
-                            f"channel), got {u_max}")
+    x_max = as_vector("x_max", x_max, what=" (largest acceptable deviation of each state, in its unit; inf for "
+                      "none)", finite=False)
+    if np.any(np.isnan(x_max)) or np.any(x_max <= 0) or np.all(np.isinf(x_max)):
+        raise HoverlabError(f"x_max must be values > 0 in each state's unit (inf: do not penalize; not all inf), "
+                            f"got {x_max}", "x_max")
+    u_max = as_vector("u_max", u_max, what=" (largest acceptable input of each channel, in its unit)")
+    if np.any(u_max <= 0):
+        raise HoverlabError(f"u_max must be finite values > 0 (largest acceptable input of each channel), got {u_max}",
+                            "u_max")
     q = 1.0 / np.square(np.where(np.isinf(x_max), 1.0, x_max)) * np.isfinite(x_max)
     return np.diag(q), np.diag(1.0 / u_max**2)
 
@@ -131,8 +132,13 @@ def quadratic_cost(traj, Q, R, x_ref=None, u_ref=None, error=None) -> float:
     held over each step. ``error(x)``
     maps states to the coordinates of Q (e.g. the quadrotor's 12-D error state).
     """
-    x = np.asarray(traj.x, float)
-    u = np.asarray(traj.u, float)
+    if not (hasattr(traj, "x") and hasattr(traj, "u") and hasattr(traj, "t")):
+        raise HoverlabError(f"traj must be a hoverlab.sim.Trajectory (with t, x, u), got {type(traj).__name__}", "traj")
+    x = as_array("traj.x", traj.x)
+    u = as_array("traj.u", traj.u)
+    if x.shape[0] != len(traj.t) or u.shape[0] not in (len(traj.t), len(traj.t) - 1):
+        raise ShapeError(f"traj must have len(x) == len(t) and len(u) == len(t) or len(t) - 1, got {x.shape[0]}, "
+                         f"{u.shape[0]} and {len(traj.t)}", "traj")
     dx = error(x) if error is not None else (x - (0.0 if x_ref is None else np.asarray(x_ref, float)))
     du = u - (0.0 if u_ref is None else np.asarray(u_ref, float))
     Q = as_matrix("Q", Q, (dx.shape[-1], dx.shape[-1]))

@@ -6,7 +6,7 @@ from enum import Enum
 
 import numpy as np
 
-from .._validate import HoverlabError, choice, positive
+from .._validate import HoverlabError, as_array, batch_shape, choice, positive, scalar
 
 
 class DerivativeOn(str, Enum):
@@ -32,16 +32,17 @@ class PID:
     def __init__(self, kp, ki=0.0, kd=0.0, dt: float = 0.01, *, u_min=-np.inf, u_max=np.inf,
                  derivative_on: DerivativeOn | str = "measurement", derivative_tau: float = 0.0,
                  anti_windup: AntiWindup | str = "clamp", back_calculation_gain=None):
-        self.kp, self.ki, self.kd = (np.asarray(g, float) for g in (kp, ki, kd))
-        for name, g in (("kp", self.kp), ("ki", self.ki), ("kd", self.kd)):
-            if not np.all(np.isfinite(g)):
-                raise HoverlabError(f"{name} must be finite, got {g}")
-        self.dt = positive("dt", dt, unit="s")
-        self.u_min, self.u_max = np.asarray(u_min, float), np.asarray(u_max, float)
-        if np.any(self.u_min >= self.u_max):
-            raise HoverlabError(f"u_min must be below u_max, got u_min={u_min}, u_max={u_max}")
+        self.kp, self.ki, self.kd = (as_array(n, g, what=" (gain per channel)") for n, g in
+                                     (("kp", kp), ("ki", ki), ("kd", kd)))
+        self.dt = scalar("dt", dt, unit="s", low=0.0, low_open=True)
+        self.u_min = as_array("u_min", u_min, finite=False)
+        self.u_max = as_array("u_max", u_max, finite=False)
+        batch_shape(kp=self.kp.shape, ki=self.ki.shape, kd=self.kd.shape, u_min=self.u_min.shape,
+                    u_max=self.u_max.shape)
+        if np.any(np.isnan(self.u_min)) or np.any(np.isnan(self.u_max)) or np.any(self.u_min >= self.u_max):
+            raise HoverlabError(f"u_min must be below u_max, got u_min={u_min}, u_max={u_max}", "u_min")
         self.derivative_on = choice("derivative_on", derivative_on, DerivativeOn)
-        self.derivative_tau = positive("derivative_tau", derivative_tau, unit="s", allow_zero=True)
+        self.derivative_tau = scalar("derivative_tau", derivative_tau, unit="s", low=0.0)
         self.anti_windup = choice("anti_windup", anti_windup, AntiWindup)
         if back_calculation_gain is None:
             # tracking time constant Tt = sqrt(Ti Td) (Ti = kp/ki, Td = kd/kp), Tt = Ti when there is no D
@@ -50,7 +51,8 @@ class PID:
                 td = np.where(self.kp != 0, self.kd / np.where(self.kp != 0, self.kp, 1), 0.0)
                 tt = np.where(td > 0, np.sqrt(ti * td), ti)
                 back_calculation_gain = np.where(np.isfinite(tt) & (tt > 0), 1.0 / tt, 0.0)
-        self.kb = np.asarray(back_calculation_gain, float)
+        self.kb = np.asarray(positive("back_calculation_gain", back_calculation_gain, unit="1/s", allow_zero=True),
+                             float)
         self.reset()
 
     def reset(self):
@@ -72,12 +74,11 @@ class PID:
 
     def update(self, setpoint, measurement, measurement_rate=None, setpoint_rate=0.0):
         """One controller step; returns the (clipped) output."""
-        sp, y = np.asarray(setpoint, float), np.asarray(measurement, float)
-        if not (np.all(np.isfinite(sp)) and np.all(np.isfinite(y))):
-            raise HoverlabError(f"PID got a non-finite setpoint or measurement ({sp}, {y})")
+        sp, y = as_array("setpoint", setpoint), as_array("measurement", measurement)
+        batch_shape(setpoint=sp.shape, measurement=y.shape, kp=self.kp.shape)
         e = sp - y
         if measurement_rate is not None:
-            rate = np.asarray(measurement_rate, float)
+            rate = as_array("measurement_rate", measurement_rate)
             d_raw = (-self.kd * rate if self.derivative_on is DerivativeOn.MEASUREMENT
                      else self.kd * (np.asarray(setpoint_rate, float) - rate))
         elif self._prev is None:

@@ -6,10 +6,28 @@ import numpy as np
 import scipy.linalg
 
 from .._block import Block
-from .._validate import HoverlabError, positive
+from .._validate import HoverlabError, as_array, describe, positive, scalar
 from ..analysis import linearize
 from ..models import PlanarQuadrotor, Quadrotor, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..sim import c2d
+
+
+def _rate(rate_hz):
+    return scalar("rate_hz", rate_hz, unit="Hz", low=0.0, low_open=True)
+
+
+def _quadrotor(cls_name, model):
+    if not isinstance(model, (PlanarQuadrotor, Quadrotor)):
+        raise HoverlabError(f"{cls_name} needs a planar or 3D quadrotor model, got "
+                            f"{getattr(model, 'name', None) or describe(model)}", "model")
+
+
+def _broadcast(name, value, size, what):
+    arr = as_array(name, value, what=what)
+    try:
+        return np.broadcast_to(arr, (size,))
+    except ValueError:
+        raise HoverlabError(f"{name} must be one number or {size} numbers{what}, got shape {arr.shape}", name) from None
 
 
 def _state_outputs(model):
@@ -22,7 +40,9 @@ class PerfectEstimator(Block):
     name = "estimator"
 
     def __init__(self, model, rate_hz: float = 500.0):
-        self.rate_hz = rate_hz
+        if not hasattr(model, "state"):
+            raise HoverlabError(f"model must be a hoverlab model, got {describe(model)}", "model")
+        self.rate_hz = _rate(rate_hz)
         self.outputs = _state_outputs(model)
 
     def reset(self, bus, rng):
@@ -46,12 +66,11 @@ class KalmanFilter(Block):
 
     def __init__(self, model, rate_hz: float = 500.0, process_std=None, pose_std=1e-3, gyro_std=1e-2,
                  steady_state: bool = True, x0_std: float = 0.1):
+        _quadrotor("KalmanFilter", model)
         self.model = model
-        self.rate_hz = rate_hz
+        self.rate_hz = _rate(rate_hz)
         self.outputs = _state_outputs(model)
         self.three_d = isinstance(model, Quadrotor)
-        if not (self.three_d or isinstance(model, PlanarQuadrotor)):
-            raise HoverlabError(f"KalmanFilter needs a quadrotor model, got {model.name}")
         x_eq, self.u_eq = model.equilibrium()
         A, B = linearize(model, x_eq, self.u_eq, error_state=self.three_d)
         n = A.shape[0]
@@ -63,13 +82,13 @@ class KalmanFilter(Block):
             idx_pose, idx_gyro = [0, 1, 2], [5]
         self.idx_pose, self.idx_gyro = idx_pose, idx_gyro
         self.H = np.eye(n)[idx_pose + idx_gyro]
-        pose_std = np.broadcast_to(np.asarray(pose_std, float), (len(idx_pose),))
-        gyro_std = np.broadcast_to(np.asarray(gyro_std, float), (len(idx_gyro),))
+        pose_std = _broadcast("pose_std", pose_std, len(idx_pose), " (m and rad)")
+        gyro_std = _broadcast("gyro_std", gyro_std, len(idx_gyro), " (rad/s)")
         if np.any(pose_std <= 0) or np.any(gyro_std <= 0):
             raise HoverlabError("pose_std and gyro_std must be > 0 (a Kalman filter cannot trust a sensor "
                                 "infinitely); use PerfectEstimator for perfect sensing")
         self.Rv = np.diag(np.concatenate([pose_std, gyro_std]) ** 2)
-        q = np.full(n, 0.5) if process_std is None else np.broadcast_to(np.asarray(process_std, float), (n,))
+        q = np.full(n, 0.5) if process_std is None else _broadcast("process_std", process_std, n, " (per state)")
         if np.any(q < 0):
             raise HoverlabError(f"process_std must be >= 0, got {process_std}")
         self.Qw = np.diag(q**2 * dt)
@@ -78,6 +97,8 @@ class KalmanFilter(Block):
             P = scipy.linalg.solve_discrete_are(self.Ad.T, self.H.T, self.Qw, self.Rv)
             self.L = P @ self.H.T @ np.linalg.inv(self.H @ P @ self.H.T + self.Rv)
         self.x0_std = positive("x0_std", x0_std)
+        if not isinstance(steady_state, (bool, np.bool_)):
+            raise HoverlabError(f"steady_state must be True or False, got {describe(steady_state)}", "steady_state")
 
     def _to_error(self, x):
         return self.model.to_error_state(x) if self.three_d else x
@@ -121,8 +142,9 @@ class ComplementaryFilter(Block):
     name = "estimator"
 
     def __init__(self, model, rate_hz: float = 500.0, tau: float = 0.2, velocity_tau: float = 0.03):
+        _quadrotor("ComplementaryFilter", model)
         self.model = model
-        self.rate_hz = rate_hz
+        self.rate_hz = _rate(rate_hz)
         self.tau = positive("tau", tau, unit="s")
         self.velocity_tau = positive("velocity_tau", velocity_tau, unit="s")
         self.three_d = isinstance(model, Quadrotor)

@@ -7,15 +7,25 @@ from collections import deque
 import numpy as np
 
 from .._block import Block
-from .._validate import HoverlabError
+from .._validate import HoverlabError, as_array, describe, integer, scalar
 from ..models import PlanarQuadrotor, Quadrotor, quat_to_matrix, quat_to_rotvec
 
 
 def _levels(name, value, size):
-    arr = np.broadcast_to(np.asarray(value, float), (size,)).copy()
-    if np.any(arr < 0) or not np.all(np.isfinite(arr)):
-        raise HoverlabError(f"{name} must be noise levels >= 0 (one per entry or one for all), got {value}")
+    arr = as_array(name, value)
+    try:
+        arr = np.broadcast_to(arr, (size,)).copy()
+    except ValueError:
+        raise HoverlabError(f"{name} must be one number or {size} (one per entry), got shape {arr.shape}", name) from None
+    if np.any(arr < 0):
+        raise HoverlabError(f"{name} must be noise levels >= 0 (one per entry or one for all), got {value}", name)
     return arr
+
+
+def _quadrotor(cls_name, model):
+    if not isinstance(model, (PlanarQuadrotor, Quadrotor)):
+        raise HoverlabError(f"{cls_name} needs a planar or 3D quadrotor model, got "
+                            f"{getattr(model, 'name', None) or describe(model)}", "model")
 
 
 class Sensor(Block):
@@ -26,16 +36,17 @@ class Sensor(Block):
     signal = "z"
 
     def __init__(self, names, units, rate_hz, noise_std=0.0, bias=0.0, latency: int = 0, name=None):
-        self.rate_hz = rate_hz
+        self.rate_hz = scalar("rate_hz", rate_hz, unit="Hz", low=0.0, low_open=True)
         self.name = name or self.name
         n = len(names)
         self.noise_std = _levels("noise_std", noise_std, n)
-        self.bias = np.broadcast_to(np.asarray(bias, float), (n,)).copy()
-        if not np.all(np.isfinite(self.bias)):
-            raise HoverlabError(f"bias must be finite, got {bias}")
-        if int(latency) != latency or latency < 0:
-            raise HoverlabError(f"latency must be a whole number of samples >= 0, got {latency}")
-        self.latency = int(latency)
+        bias_arr = as_array("bias", bias)
+        try:
+            self.bias = np.broadcast_to(bias_arr, (n,)).copy()
+        except ValueError:
+            raise HoverlabError(f"bias must be one number or {n} (one per entry), got shape {bias_arr.shape}",
+                                "bias") from None
+        self.latency = integer("latency", latency, low=0, what=" (samples)")
         self.outputs = {self.signal: (tuple(names), tuple(units))}
 
     def measure(self, bus) -> np.ndarray:
@@ -64,9 +75,8 @@ class MotionCapture(Sensor):
     signal = "pose_meas"
 
     def __init__(self, model, rate_hz=100.0, noise_std=0.0, bias=0.0, latency=0):
+        _quadrotor("MotionCapture", model)
         self.planar = isinstance(model, PlanarQuadrotor)
-        if not (self.planar or isinstance(model, Quadrotor)):
-            raise HoverlabError(f"MotionCapture needs a quadrotor model, got {model.name}")
         names = ("y", "z", "theta") if self.planar else ("px", "py", "pz", "rx", "ry", "rz")
         units = ("m", "m", "rad") if self.planar else ("m",) * 3 + ("rad",) * 3
         super().__init__(names, units, rate_hz, noise_std, bias, latency)
@@ -85,6 +95,7 @@ class Gyro(Sensor):
     signal = "gyro"
 
     def __init__(self, model, rate_hz=500.0, noise_std=0.0, bias=0.0, latency=0):
+        _quadrotor("Gyro", model)
         self.planar = isinstance(model, PlanarQuadrotor)
         names = ("omega",) if self.planar else ("wx", "wy", "wz")
         super().__init__(names, ("rad/s",) * len(names), rate_hz, noise_std, bias, latency)
@@ -105,6 +116,7 @@ class Accelerometer(Sensor):
     signal = "accel"
 
     def __init__(self, model, rate_hz=500.0, noise_std=0.0, bias=0.0, latency=0):
+        _quadrotor("Accelerometer", model)
         self.model = model
         self.planar = isinstance(model, PlanarQuadrotor)
         names = ("a_side", "a_up") if self.planar else ("ax", "ay", "az")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._block import Block
-from .._validate import HoverlabError, as_vector, positive
+from .._validate import HoverlabError, as_array, as_vector, describe, positive, scalar
 
 
 def _force_names(dim):
@@ -19,10 +19,10 @@ class Disturbance(Block):
     rate_hz = 1000.0
 
     def __init__(self, dim: int, rate_hz: float = 1000.0, name: str | None = None):
-        if dim not in (2, 3):
-            raise HoverlabError(f"dim must be 2 (planar) or 3, got {dim}")
+        if isinstance(dim, bool) or dim not in (2, 3):
+            raise HoverlabError(f"force must have 2 entries (planar: Fy, Fz) or 3 (Fx, Fy, Fz), N, got {dim}", "force")
         self.dim = dim
-        self.rate_hz = rate_hz
+        self.rate_hz = scalar("rate_hz", rate_hz, unit="Hz", low=0.0, low_open=True)
         self.name = name or self.name
         self.outputs = {"f_ext": _force_names(dim)}
 
@@ -43,11 +43,11 @@ class ConstantWind(Disturbance):
             raise HoverlabError("ConstantWind takes exactly one of force (N) or acceleration (m/s^2, with mass)")
         if acceleration is not None:
             if mass is None:
-                raise HoverlabError("ConstantWind(acceleration=...) needs mass (kg) to turn it into a force")
-            force = np.asarray(acceleration, float) * np.asarray(mass, float)[..., None]
-        self.f = np.asarray(force, float)
-        if not np.all(np.isfinite(self.f)):
-            raise HoverlabError(f"force must be finite, got {self.f}")
+                raise HoverlabError("ConstantWind(acceleration=...) needs mass (kg) to turn it into a force", "mass")
+            acc = as_vector("acceleration", acceleration, what=" (m/s^2, world frame)", batched=True)
+            positive("mass", mass, unit="kg")
+            force = acc * np.asarray(mass, float)[..., None]
+        self.f = as_vector("force", force, what=" (N, world frame: planar [Fy, Fz] or 3D [Fx, Fy, Fz])", batched=True)
         super().__init__(self.f.shape[-1], rate_hz)
 
     def force(self, t, bus):
@@ -66,9 +66,9 @@ class Gusts(Disturbance):
     name = "gusts"
 
     def __init__(self, std, tau: float = 0.5, mean=None, rate_hz: float = 100.0):
-        self.std = np.asarray(std, float)
-        if self.std.ndim != 1 or np.any(self.std < 0) or not np.all(np.isfinite(self.std)):
-            raise HoverlabError(f"std must be a vector of noise levels >= 0 (N), got {std}")
+        self.std = as_vector("std", std, what=" (N per axis: planar 2, 3D 3)")
+        if np.any(self.std < 0):
+            raise HoverlabError(f"std must be a vector of noise levels >= 0 (N), got {std}", "std")
         self.tau = positive("tau", tau, unit="s")
         self.mean = np.zeros_like(self.std) if mean is None else as_vector("mean", mean, self.std.size)
         super().__init__(self.std.size, rate_hz)
@@ -91,9 +91,9 @@ class Impulse(Disturbance):
     name = "impulse"
 
     def __init__(self, force, t0: float, duration: float = 0.02, rate_hz: float = 1000.0):
-        self.f = as_vector("force", force)
-        self.t0 = positive("t0", t0, unit="s", allow_zero=True)
-        self.duration = positive("duration", duration, unit="s")
+        self.f = as_vector("force", force, what=" (N, world frame: planar [Fy, Fz] or 3D [Fx, Fy, Fz])")
+        self.t0 = scalar("t0", t0, unit="s", low=0.0)
+        self.duration = scalar("duration", duration, unit="s", low=0.0, low_open=True)
         super().__init__(self.f.size, rate_hz)
 
     def force(self, t, bus):
@@ -107,6 +107,13 @@ class SumOfDisturbances(Disturbance):
     name = "world"
 
     def __init__(self, parts: list[Disturbance], rate_hz: float = 1000.0):
+        parts = list(parts)
+        for p in parts:
+            if not isinstance(p, Disturbance):
+                raise HoverlabError(f"disturbances must be hoverlab.world blocks (ConstantWind, Gusts, Impulse), got "
+                                    f"{describe(p)}", "disturbances")
+        if not parts:
+            raise HoverlabError("parts must hold at least one disturbance, got none", "parts")
         dims = {p.dim for p in parts}
         if len(dims) != 1:
             raise HoverlabError(f"disturbances must all be planar or all 3D, got dimensions {dims}")
