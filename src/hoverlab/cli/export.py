@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import dump_json, parse_weights
+from ._common import CLIError, dump_json, finite_float, parse_vector, parse_weights
 
 HELP = "Lab 1: LQR hover gain for an out-of-tree Crazyflie controller (.h + .json)"
+OPTION_OF = {"rate_hz": "--rate", "x_max": "--x-max", "Q": "--Q", "R": "--R", "path_stem": "--out"}
 
 
 def add_arguments(p):
@@ -15,7 +16,8 @@ def add_arguments(p):
                    help="Bryson maxima of the 12 error states (m, m/s, rad, rad/s)")
     p.add_argument("--Q", default="bryson", help="state weight: 'bryson' (default), a diagonal or a JSON matrix")
     p.add_argument("--R", default="bryson", help="input weight: 'bryson' (default), a diagonal or a JSON matrix")
-    p.add_argument("--rate", type=float, default=500.0, help="controller rate in Hz (default %(default)s)")
+    p.add_argument("--rate", type=finite_float("rate", low=0.0, low_open=True, unit="Hz"), default=500.0,
+                   help="controller rate in Hz, a divisor of the firmware's 1000 Hz loop (default %(default)s)")
     p.add_argument("--force", action="store_true", help="export even if the motors cannot deliver the gain")
     p.add_argument("--no-fit-motors", dest="fit_motors", action="store_false",
                    help="do not raise R until the worst-case demand over x_max fits the motors")
@@ -30,9 +32,14 @@ def run(args) -> int:
 
     model = Quadrotor(QuadrotorParams.crazyflie())
     A, B = linearize(model, error_state=True)
-    x_max = np.array([float(v) for v in args.x_max.split(",")])
-    if x_max.size != 12:
-        raise ValueError(f"--x-max needs 12 entries (error state {', '.join(model.error_state.names)}), got {x_max.size}")
+    x_max = parse_vector(args.x_max, "--x-max", 12, names=model.error_state.names, unit="m, m/s, rad, rad/s",
+                         positive=True)
+    if not args.out:
+        raise CLIError("--out must be a path stem like hoverlab-out/crazyflie_lqr, got an empty value", "--out")
+    rate = args.rate
+    if rate != round(rate) or 1000 % round(rate):
+        raise CLIError(f"--rate must be a whole number of Hz dividing the firmware's 1000 Hz main loop (1000, 500, 250, "
+                       f"200, 125, 100, 50, ...), got {rate:g}", "--rate")
     _, u_eq = model.equilibrium()
     headroom = np.minimum(model.u_max - u_eq, u_eq - model.u_min)
     Q_b, R_b = bryson(x_max, headroom)
