@@ -8,7 +8,7 @@ from enum import Enum
 import numpy as np
 import scipy.linalg
 
-from .._validate import HoverlabError, ShapeError, as_matrix, scalar
+from .._validate import ShapeError, as_matrix, scalar
 
 
 def _square(name, A):

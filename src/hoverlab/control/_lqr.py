@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .._validate import HoverlabError, ShapeError, as_array, as_matrix, as_vector, positive, scalar, symmetric_psd
+from .._validate import HoverlabError, ShapeError, as_array, as_matrix, as_vector, scalar, symmetric_psd
 from ..analysis import controllability, observability
 
 

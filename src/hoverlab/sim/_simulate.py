@@ -11,7 +11,7 @@ import numpy as np
 import scipy.integrate
 
 from .._validate import (DivergenceError, HoverlabError, InputTypeError, ShapeError, WorkLimitError, as_array,
-                         as_matrix, as_vector, choice, describe, integer, positive, scalar)
+                         as_matrix, as_vector, choice, describe, integer, scalar)
 from ..models import Model
 from ._integrators import Method, step
 from ._stability_region import check_step_stability

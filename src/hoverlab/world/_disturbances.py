@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._block import Block
-from .._validate import HoverlabError, as_array, as_vector, describe, positive, scalar
+from .._validate import HoverlabError, as_vector, describe, positive, scalar
 
 
 def _force_names(dim):
