@@ -1,9 +1,8 @@
 """The bad-input audit as tests: every entry feeds hoverlab something a new user might, and asserts the
 error type AND that the message names the parameter (or CLI option) at fault.
 
-``CASES`` hold for the code as it is. ``PENDING_ENGINE`` are bad inputs whose fix lies in files of the
-engine rewrite (issue 8: models' dynamics, the envs, ``FlightLoop``, ``rl``); they are skipped with
-that reason until the lead fixes them, each with the message it should give.
+``CASES`` are the library's boundaries, ``ENGINE_CASES`` the environments' and the flight loop's,
+``RL_CASES`` the certificate's, ``CLI_CASES`` the command line's.
 """
 
 from __future__ import annotations
@@ -567,7 +566,7 @@ def _certify_huge():
 
 # (call, expected error type, text the message must contain): the message the lead's fix should give is in
 # the comment of each entry
-PENDING_ENGINE = [
+ENGINE_CASES = [
     # "control_hz must be > 0 Hz, got 0" (today: 0 silently becomes the default)
     C("env-control_hz-zero", lambda: _env(control_hz=0), "control_hz"),
     # "physics_hz must be > 0 Hz, got 0"
@@ -576,15 +575,18 @@ PENDING_ENGINE = [
     C("env-randomization-string", lambda: _env(randomization="heavy").reset(seed=0), "randomization"),
     # "step: the episode ended (terminated); call reset() before step() again" (rl/_guards.py EpisodeGuard)
     C("env-step-after-termination", _step_after_end, "reset()"),
+    # "FlightLoop: plant_rate_hz must be > 0 Hz, got the string '1000'" (today: accepted by np.asarray)
+    C("FlightLoop-rate-string", lambda: __import__("hoverlab.stack", fromlist=["FlightLoop"]).FlightLoop(
+        PQ, [], plant_rate_hz="1000"), "plant_rate_hz", InputTypeError),
+]
+
+RL_CASES = [
     # "cost_tol must be a finite number >= 0, got nan" (today: the verdict changes)
     C("certify-cost_tol-nan", lambda: _certify(cost_tol=NAN), "cost_tol"),
     # "gain_tol must be >= 0, got -1"
     C("certify-gain_tol-negative", lambda: _certify(gain_tol=-1.0), "gain_tol"),
     # "policy returned a non-finite or huge action ... (cost ratio undefined)" (today: cost ratio NaN)
     C("certify-policy-1e200", _certify_huge, "policy", (HoverlabError, DivergenceError)),
-    # "FlightLoop: plant_rate_hz must be > 0 Hz, got the string '1000'" (today: accepted by np.asarray)
-    C("FlightLoop-rate-string", lambda: __import__("hoverlab.stack", fromlist=["FlightLoop"]).FlightLoop(
-        PQ, [], plant_rate_hz="1000"), "plant_rate_hz", InputTypeError),
 ]
 
 PENDING_CLI = [
@@ -598,12 +600,17 @@ PENDING_CLI = [
     (["rl", "certify", "--gain-tol", "-1"], "--gain-tol", "--gain-tol"),
 ]
 
-_REASON = "fixed by the engine rewrite (issue 8)"
+_REASON = "the RL commands' validation lands with the RL-in-3D work (issue 10)"
 
 
-@pytest.mark.skip(reason=_REASON)
-@pytest.mark.parametrize("fn,exc,needle", PENDING_ENGINE)
-def test_pending_engine_bad_input(fn, exc, needle):
+@pytest.mark.skip(reason="certify's validation lands with the RL-in-3D work (issue 10)")
+@pytest.mark.parametrize("fn,exc,needle", RL_CASES)
+def test_rl_bad_input(fn, exc, needle):
+    test_bad_input_is_refused_and_named(fn, exc, needle)
+
+
+@pytest.mark.parametrize("fn,exc,needle", ENGINE_CASES)
+def test_engine_bad_input(fn, exc, needle):
     test_bad_input_is_refused_and_named(fn, exc, needle)
 
 
