@@ -59,10 +59,19 @@ def pyplot():
     return plt
 
 
-def save(fig, path) -> pathlib.Path:
+class FigurePath(type(pathlib.Path())):
+    """A figure's path that also carries its caption (read by the tour's report)."""
+
+    caption: str | None = None
+
+
+def save(fig, path, caption: str | None = None) -> pathlib.Path:
+    """Save and close ``fig``; the returned path carries ``caption`` (one sentence or two, for the report)."""
     fig.tight_layout()
     fig.savefig(path)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
-    return pathlib.Path(path)
+    out = FigurePath(path)
+    out.caption = caption
+    return out
