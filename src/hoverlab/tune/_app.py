@@ -44,6 +44,11 @@ GROUPS = [("Step", ["step"]), ("PID gains (position → attitude cascade)", ["kp
           ("Simulation", ["dt"]), ("World", ["wind_y", "wind_z", "tilt"])]
 ARM_DRAWN = 0.12  #: half-width of the drawn vehicle, m (the real arm, 0.046 m, would be a dot on the plot)
 FPS = 25
+PLOT_POINTS = 600  #: samples sent to the browser per curve (the metrics use every sample)
+
+
+def _thin(n: int) -> slice:
+    return slice(None, None, max(1, -(-n // PLOT_POINTS)))
 
 
 def _fmt(v: float, unit: str = "", digits: int = 4) -> str:
@@ -246,7 +251,8 @@ class TunerPage:
         ts = m.settling_time
         t_show = 1.5 * ts if math.isfinite(ts) and ts > 0 else lin.t[-1]
         t_show = max(t_show, 1.0)
-        keep = lin.t <= t_show
+        keep = np.nonzero(lin.t <= t_show)[0]
+        keep = keep[_thin(keep.size)]
         self.src_lin.data = {"t": lin.t[keep], "y": p.step * lin.y[keep]}
         final = m.final if math.isfinite(m.final) else 1.0
         self.final.location = p.step * final
@@ -319,8 +325,9 @@ class TunerPage:
             self.frames = None
             return
         tr, j = res.sim, 0 if res.params.axis.value == "y" else 1
-        self.src_sim.data = {"t": tr.t, "y": tr.x[:, j]}
-        self.src_cmd.data = {"t": tr.t[:-1], "F1": res.rotor_command[:, 0], "F2": res.rotor_command[:, 1]}
+        k, kc = _thin(tr.t.size), _thin(tr.t.size - 1)
+        self.src_sim.data = {"t": tr.t[k], "y": tr.x[k, j]}
+        self.src_cmd.data = {"t": tr.t[:-1][kc], "F1": res.rotor_command[kc, 0], "F2": res.rotor_command[kc, 1]}
         sm = res.sim_metrics
         self.sim_info.text = (f"<small>nonlinear run ({res.params.integrator.value}, dt = {res.params.dt:g} s): "
                               f"overshoot {_fmt(sm.overshoot, '%')}, final {sm.final:.3g} m</small>"
@@ -330,7 +337,7 @@ class TunerPage:
         target = np.zeros(2)
         target[j] = res.params.step
         self.src_target.data = {"y": [target[0]], "z": [target[1]]}
-        self.src_path.data = {"y": tr.x[:, 0], "z": tr.x[:, 1]}
+        self.src_path.data = {"y": tr.x[k, 0], "z": tr.x[k, 1]}
         self.frame = 0
         self._draw_frame()
 
