@@ -15,7 +15,7 @@ tour: $(BIN)/.installed
 	MPLBACKEND=Agg $(BIN)/hoverlab tour
 
 test: $(BIN)/.installed
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -rs
 
 bench: $(BIN)/.installed
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run_all.py

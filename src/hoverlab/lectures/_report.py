@@ -192,9 +192,9 @@ def write_html(results: list[LectureResult], out: pathlib.Path, embed: bool = Tr
         parts.append(f"<li><a href='#lec{r.number:02d}'>Lecture {r.number} — "
                      f"{html.escape(TITLES.get(r.number, r.title))}</a><ol>")
         for k, fig in enumerate(r.figures, 1):
-            short = caption_for(fig).split(":")[0].split(". ")[0]
+            short = textwrap.shorten(caption_for(fig).split(":")[0].split(". ")[0], 90, placeholder=" …")
             parts.append(f"<li><a href='#fig-{r.number}-{k}'>Figure {r.number}.{k}</a> "
-                         f"<span class='muted'>{html.escape(short[:90])}</span></li>")
+                         f"<span class='muted'>{html.escape(short)}</span></li>")
         parts.append("</ol></li>")
     parts.append("</ol></nav>")
     parts.append(f"<h2 id='seed-claims'>What a seed claim is</h2><p>{SEED_CLAIM_EXPLAINED}</p>")
