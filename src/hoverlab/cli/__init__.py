@@ -48,6 +48,7 @@ COMMANDS: dict[str, str] = {
     "train": "train",
     "realitygap": "realitygap",
     "sweep": "sweep",
+    "tune": "tune",
 }
 
 
