@@ -1,6 +1,11 @@
 """The course's five lectures as runnable demos, and ``hoverlab tour`` that runs them all.
 
-Each ``lecNN.main(out_dir)`` prints nothing itself; it returns a :class:`LectureResult` with its
+The code of lecture N is ``Lectures/LecNN_*/demo.py`` in the repository: a script a student reads top to
+bottom and edits, using only hoverlab's public API. The package ships the same files as
+``hoverlab.lectures.demos.lecNN`` (symbolic links in the repository, copied into the wheel), so an
+installed ``hoverlab tour`` runs exactly the code the lecture shows.
+
+Each demo's ``main(out_dir)`` prints nothing itself; it returns a :class:`LectureResult` with its
 numbers, the seed's claims and verdicts, and the figures it wrote.
 """
 
@@ -12,29 +17,31 @@ import sys
 import time
 
 from ..cli._common import dump_json
+from . import seed_code as seed_code
+from ._animate import animate_planar as animate_planar
 from ._common import Claim as Claim, LectureResult as LectureResult, Verdict as Verdict
+from ._common import format_result as format_result, pyplot as pyplot, save_figure as save_figure
 from ._report import claims_table, write_html
 
 LECTURES = {1: "lec01", 2: "lec02", 3: "lec03", 4: "lec04", 5: "lec05"}
+#: lecture number -> folder under ``Lectures/``
+FOLDERS = {1: "Lec01_Robotics", 2: "Lec02_Dynamics", 3: "Lec03_Feedback", 4: "Lec04_Stability_PD", 5: "Lec05_LQR"}
+
+
+def _check(number) -> int:
+    if number not in LECTURES:
+        raise ValueError(f"lecture must be one of {sorted(LECTURES)}, got {number}")
+    return number
+
+
+def demo_module(number: int):
+    """The module of lecture ``number``'s demo (the file ``Lectures/LecNN_*/demo.py``)."""
+    return importlib.import_module(f".demos.{LECTURES[_check(number)]}", __name__)
 
 
 def run_lecture(number: int, out_dir) -> LectureResult:
     """Run one lecture's demo, writing its figures under ``out_dir/lecNN``."""
-    if number not in LECTURES:
-        raise ValueError(f"lecture must be one of {sorted(LECTURES)}, got {number}")
-    module = importlib.import_module(f".{LECTURES[number]}", __name__)
-    return module.main(pathlib.Path(out_dir) / LECTURES[number])
-
-
-def demo(number: int, out_dir) -> LectureResult:
-    """What each ``Lectures/LecNN_*/demo.py`` does: run lecture ``number``, write its figures straight into
-    ``out_dir``, print its claims table, and return the result."""
-    if number not in LECTURES:
-        raise ValueError(f"lecture must be one of {sorted(LECTURES)}, got {number}")
-    result = importlib.import_module(f".{LECTURES[number]}", __name__).main(pathlib.Path(out_dir))
-    print(f"Lecture {number} — {result.title}")
-    print(claims_table([result]))
-    return result
+    return demo_module(number).main(pathlib.Path(out_dir) / LECTURES[_check(number)])
 
 
 def run_one(number: int, out: str = "hoverlab-out", as_json: bool = False) -> int:
@@ -42,9 +49,7 @@ def run_one(number: int, out: str = "hoverlab-out", as_json: bool = False) -> in
     if as_json:
         print(dump_json(result.as_dict()))
         return 0
-    print(f"Lecture {number} — {result.title}")
-    print(claims_table([result]))
-    print("figures:", ", ".join(str(f) for f in result.figures))
+    print(format_result(result))
     return 0
 
 
@@ -71,9 +76,10 @@ def tour(out: str = "hoverlab-out", as_json: bool = False, stream=None) -> int:
     print(claims_table(results))
     counts = {v: sum(c.verdict is v for r in results for c in r.claims) for v in Verdict}
     print(f"\n{counts[Verdict.HOLDS]} claims hold, {counts[Verdict.PARTLY]} partly, {counts[Verdict.FAILS]} fail "
-          f"(explanations and corrected versions in the report).")
+          f"(explanations and corrected versions in the report; `hoverlab lecture N` prints them in full).")
     print(f"report: {report.resolve()}  ({doc['seconds']:.1f} s)")
     return 0
 
 
-__all__ = ["Claim", "LectureResult", "Verdict", "claims_table", "demo", "run_lecture", "run_one", "tour"]
+__all__ = ["Claim", "FOLDERS", "LectureResult", "Verdict", "animate_planar", "claims_table", "demo_module",
+           "format_result", "pyplot", "run_lecture", "run_one", "save_figure", "seed_code", "tour"]

@@ -61,8 +61,30 @@ def pyplot():
 
 def save(fig, path) -> pathlib.Path:
     fig.tight_layout()
-    fig.savefig(path)
+    # no timestamp or version in the PNG: regenerating a figure leaves git clean
+    fig.savefig(path, metadata={"Software": None})
     import matplotlib.pyplot as plt
 
     plt.close(fig)
     return pathlib.Path(path)
+
+
+def save_figure(fig, out_dir, name: str) -> pathlib.Path:
+    """Lay out ``fig``, write it as ``out_dir/name`` (PNG, reproducible bytes) and close it."""
+    return save(fig, figure_path(out_dir, name))
+
+
+def format_result(result: LectureResult, width: int = 110) -> str:
+    """Every claim of a lecture in full (nothing cut), for the terminal."""
+    import textwrap
+
+    mark = {Verdict.HOLDS: "✔ holds", Verdict.PARTLY: "◐ partly", Verdict.FAILS: "✘ fails"}
+    lines = [f"Lecture {result.number} — {result.title}", "=" * min(width, 80)]
+    for i, c in enumerate(result.claims, 1):
+        lines.append(f"[{i}] {mark[c.verdict]}  bài nói: {c.seed_says}")
+        lines += textwrap.wrap(f"hoverlab đo: {c.measured}", width, initial_indent="    ", subsequent_indent="      ")
+        if c.why:
+            lines += textwrap.wrap(f"vì sao: {c.why}", width, initial_indent="    ", subsequent_indent="      ")
+    if result.figures:
+        lines.append("figures: " + ", ".join(str(f) for f in result.figures))
+    return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""The course's own demo code, kept verbatim in behaviour, so the lectures can compare its printed
+"""The course's own demo code, kept verbatim in behaviour, so the lecture demos can compare its printed
 claims with what hoverlab computes. Each function returns what the seed's script prints."""
 
 from __future__ import annotations

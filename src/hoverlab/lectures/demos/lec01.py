@@ -1,0 +1,1 @@
+../../../../Lectures/Lec01_Robotics/demo.py

@@ -1,0 +1,1 @@
+../../../../Lectures/Lec02_Dynamics/demo.py

@@ -1,0 +1,1 @@
+../../../../Lectures/Lec03_Feedback/demo.py

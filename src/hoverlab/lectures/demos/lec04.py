@@ -1,0 +1,1 @@
+../../../../Lectures/Lec04_Stability_PD/demo.py

@@ -1,0 +1,1 @@
+../../../../Lectures/Lec05_LQR/demo.py
