@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "fly": "fly",
     "rl": "rl",
     "train": "train",
+    "grade": "grade",
 }
 
 

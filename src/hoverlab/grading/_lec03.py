@@ -1,0 +1,53 @@
+"""Lecture 3 exercises: the P loop's offset, forward Euler's growth, a controller that rejects the wind."""
+
+import numpy as np
+
+from .. import DivergenceError
+from ..models import DoubleIntegrator
+from ..sim import simulate, step_matrix
+from ._core import Exercise, Wrong, close
+
+WIND, TARGET, DT = 0.3, 1.0, 0.01
+
+
+def check_offset(fn):
+    for kp, w in ((4.0, 0.3), (10.0, -0.5)):
+        close(f"steady_state_offset({kp}, {w})", fn(kp, w), w / kp,
+              hint="at rest k_p (r − p) + w = 0, so p − r = w/k_p (the wind pushes p past the target)")
+    return "p∞ − r = w/k_p"
+
+
+def check_growth(fn):
+    for kp, dt in ((4.0, 0.01), (9.0, 0.1)):
+        M = step_matrix("euler", np.array([[0.0, 1.0], [-kp, 0.0]]), dt)
+        close(f"euler_growth_per_step({kp}, {dt})", fn(kp, dt), np.max(np.abs(np.linalg.eigvals(M))),
+              hint="eigenvalues of I + dt A are 1 ± j√k_p dt")
+    return "|1 ± j√k_p dt| = √(1 + k_p dt²) > 1: forward Euler grows"
+
+
+def check_controller(fn):
+    ctrl = fn(DT)
+    if not callable(ctrl):
+        raise Wrong(f"make_controller(dt) must return a callable (t, x) -> u, got {type(ctrl).__name__}")
+    try:
+        tr = simulate(DoubleIntegrator(), [0.0, 0.0], ctrl, T=20.0, dt=DT, f_ext=np.array([WIND]))
+    except DivergenceError as exc:
+        raise Wrong(f"the closed loop diverges ({exc}); check the signs of your gains") from None
+    p = tr.state("p")
+    err = float(p[-1] - TARGET)
+    if not np.all(np.isfinite(p)):
+        raise Wrong("the position became NaN")
+    if abs(err) > 5e-3:
+        hint = " — a PD stops at w/k_p: add integral action" if abs(err - WIND / 9.0) < 0.5 else ""
+        raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
+    swing = float(np.ptp(p[-200:]))
+    if swing > 5e-3:
+        raise Wrong(f"still oscillating over the last 2 s (peak-to-peak {swing:.3f} m): add damping (k_d)")
+    return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind"
+
+
+EXERCISES = [
+    Exercise(3, 1, "steady_state_offset", "lệch tĩnh của luật P dưới nhiễu hằng", check_offset),
+    Exercise(3, 2, "euler_growth_per_step", "Euler hiện trên dao động không tắt: hệ số lớn dần mỗi bước", check_growth),
+    Exercise(3, 3, "make_controller", "thiết kế PID khử gió, không còn sai số xác lập", check_controller),
+]

@@ -1,0 +1,98 @@
+"""The autograder accepts each lecture's reference solution and rejects a wrong one per exercise,
+saying what is wrong."""
+
+import json
+import pathlib
+import re
+
+import pytest
+
+from hoverlab import HoverlabError
+from hoverlab.cli import main as cli
+from hoverlab.grading import exercises, grade, parse_lecture
+
+ROOT = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
+SOLUTIONS = {n: next(ROOT.glob(f"Lec0{n}_*")) / "exercises" / "solution.py" for n in range(1, 6)}
+
+#: (lecture, function, wrong body, words the feedback must contain)
+WRONG = [
+    (1, "ticks_per_update", "def ticks_per_update(rate_hz, plant_hz=1000.0):\n    return int(plant_hz // rate_hz)\n",
+     "must raise ValueError"),
+    (1, "sampled_pd_spectral_radius", "def sampled_pd_spectral_radius(kp, kd, rate_hz):\n"
+     "    import numpy as np\n    return float(max(abs(np.roots([1, kd, kp]))))\n", "ZOH"),
+    (1, "kalman_update", "def kalman_update(x, P, z, R):\n    return x + (z - x) * P / R, P\n", "K = P/(P+R)"),
+    (2, "hover_jacobians", "import numpy as np\ndef hover_jacobians(m, I, d, g):\n    A = np.zeros((6, 6))\n"
+     "    A[0, 3] = A[1, 4] = A[2, 5] = 1.0\n    A[3, 2] = g\n    B = np.zeros((6, 2))\n    B[4] = [1 / m, 1 / m]\n"
+     "    B[5] = [-d / I, d / I]\n    return A, B\n", "−g"),
+    (2, "tilt_thrust", "import numpy as np\ndef tilt_thrust(m, g, theta):\n    return m * g * np.cos(theta)\n",
+     "F cosθ = m g"),
+    (2, "euler_free_fall_error", "def euler_free_fall_error(g, T, dt):\n    return -g * T * dt / 2\n", "sign"),
+    (3, "steady_state_offset", "def steady_state_offset(kp, w):\n    return -w / kp\n", "p − r = w/k_p"),
+    (3, "euler_growth_per_step", "def euler_growth_per_step(kp, dt):\n    return 1.0\n", "1 ± j√k_p dt"),
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=9.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "add integral action"),
+    (4, "kd_for_damping", "import numpy as np\ndef kd_for_damping(kp, zeta, m=1.0):\n    return zeta * np.sqrt(kp * m)\n",
+     "2ζω_n"),
+    (4, "overshoot_pct", "import numpy as np\ndef overshoot_pct(zeta):\n"
+     "    return float(100 * np.exp(-zeta * np.pi / np.sqrt(abs(1 - zeta**2) + 1e-12)))\n", "0 (not negative"),
+    (4, "lyapunov_matrix", "import scipy.linalg\ndef lyapunov_matrix(A, Q):\n"
+     "    return scipy.linalg.solve_continuous_lyapunov(A, -Q)\n", "transpose"),
+    (5, "scalar_lqr", "import numpy as np\ndef scalar_lqr(a, b, q, r):\n    p = np.sqrt(q * r)\n    return p, p / r\n",
+     "2ap − p²b²/r + q = 0"),
+    (5, "place_gain", "import scipy.signal\ndef place_gain(A, B, poles):\n"
+     "    return -scipy.signal.place_poles(A, B, poles).gain_matrix\n", "sign of K"),
+    (5, "kalman_gain", "import numpy as np, scipy.linalg\ndef kalman_gain(A, C, W, V):\n"
+     "    S = scipy.linalg.solve_continuous_are(A.T, C.T, W, V)\n    return S @ C.T\n", "dual of LQR"),
+]
+
+
+@pytest.mark.parametrize("lecture", range(1, 6))
+def test_reference_solution_passes(lecture):
+    report = grade(f"Lec0{lecture}", SOLUTIONS[lecture])
+    assert report.all_passed, report.text()
+    assert 3 <= len(report.results) <= 5
+
+
+def _with_wrong(tmp_path, lecture, function, body):
+    """The reference solution with one function replaced by a wrong one (defined last, so it wins)."""
+    path = tmp_path / f"wrong_{lecture}_{function}.py"
+    path.write_text(SOLUTIONS[lecture].read_text() + "\n\n" + body)
+    return path
+
+
+@pytest.mark.parametrize("lecture,function,body,words", WRONG, ids=[w[1] for w in WRONG])
+def test_a_wrong_solution_is_rejected_with_what_is_wrong(tmp_path, lecture, function, body, words):
+    report = grade(lecture, _with_wrong(tmp_path, lecture, function, body))
+    by_name = {r.exercise.function: r for r in report.results}
+    assert not by_name[function].passed
+    assert words in by_name[function].message, by_name[function].message
+    assert all(r.passed for name, r in by_name.items() if name != function)  # only that one fails
+
+
+def test_every_exercise_has_a_wrong_solution_in_the_tests():
+    names = {(e.lecture, e.function) for n in range(1, 6) for e in exercises(n)}
+    assert names == {(w[0], w[1]) for w in WRONG}
+
+
+def test_missing_function_and_broken_file(tmp_path):
+    empty = tmp_path / "empty.py"
+    empty.write_text("x = 1\n")
+    report = grade(2, empty)
+    assert report.passed == 0 and "define a function `hover_jacobians`" in report.results[0].message
+    broken = tmp_path / "broken.py"
+    broken.write_text("def f(:\n")
+    with pytest.raises(HoverlabError, match="fails to import"):
+        grade(2, broken)
+    with pytest.raises(HoverlabError, match="Lec01 … Lec05"):
+        parse_lecture("Lec09")
+    assert parse_lecture("Lec02_Dynamics") == parse_lecture("lec2") == parse_lecture(2) == 2
+
+
+def test_grade_cli(capsys, tmp_path):
+    assert cli(["grade", "Lec04", str(SOLUTIONS[4])]) == 0
+    assert "3/3 exercises passed" in capsys.readouterr().out
+    wrong = _with_wrong(tmp_path, 3, "steady_state_offset", WRONG[6][2])
+    assert cli(["grade", "3", str(wrong), "--json"]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["passed"] == 2 and re.search("w/k_p", json.dumps(doc, ensure_ascii=False))
+    assert cli(["grade", "Lec07", str(wrong)]) == 2
