@@ -8,7 +8,7 @@ import pytest
 
 from hoverlab.cli import main as cli
 from hoverlab.lectures import Verdict, run_lecture
-from hoverlab.lectures import _seed
+from hoverlab.lectures import seed_code as _seed
 
 
 @pytest.fixture(scope="module")
@@ -98,21 +98,80 @@ def test_lecture_json(capsys, tmp_path):
     assert doc["lecture"] == 4 and all(c["verdict"] in {v.value for v in Verdict} for c in doc["claims"])
 
 
-def test_lecture_demo_scripts_run(tmp_path, monkeypatch):
-    import importlib.util
+def test_demo_files_are_the_code_the_tour_runs():
+    import pathlib
+
+    from hoverlab.lectures import FOLDERS, demo_module
+
+    root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
+    for number, folder in FOLDERS.items():
+        script = root / folder / "demo.py"
+        module = demo_module(number)
+        assert pathlib.Path(module.__file__).resolve() == script.resolve()
+        text = script.read_text()
+        assert "def main" in text and '__name__ == "__main__"' in text
+        # public API only: no private hoverlab module, no relative import
+        assert not re.search(r"from hoverlab(\.\w+)*\._\w+ import|import hoverlab(\.\w+)*\._|^from \.", text, re.M)
+        assert len(text.splitlines()) > 60  # the real code, not a shim
+    with pytest.raises(ValueError):
+        run_lecture(6, "unused")
+
+
+def test_every_number_in_the_texts_comes_from_the_demos(claims):
+    """Each quoted number in a lecture text is the demo's number, formatted as the text quotes it."""
     import pathlib
 
     root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
-    scripts = sorted(root.glob("Lec0*/demo.py"))
-    assert len(scripts) == 5
-    for script in scripts:
-        spec = importlib.util.spec_from_file_location("demo", script)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        result = module.main(out_dir=tmp_path / script.parent.name)
-        assert result.figures
-    for script in scripts:
-        text = script.read_text()
-        assert "from hoverlab.lectures" in text and "def main" in text
-    with pytest.raises(ValueError):
-        run_lecture(6, tmp_path)
+    n = {k: claims[k]["numbers"] for k in claims}
+    quotes = {
+        "Lec01_Robotics": [f"{n[1]['slowest_stable_attitude_rate_hz']:.1f} Hz",
+                           f"ρ = {n[1]['sampled_spectral_radius']['10']:.2f}",
+                           f"ρ = {n[1]['sampled_spectral_radius']['20']:.2f}",
+                           f"{n[1]['plug_in_points']['planner']['final_error_m'] * 1000:.2f} mm"],
+        "Lec02_Dynamics": [f"{n[2]['free_fall_z_euler_m']:.3f} m", f"{n[2]['imbalance_final_y_z_theta'][2]:.2f} rad",
+                           f"{n[2]['imbalance_theta_ddot']:.2f} rad/s²",
+                           f"{n[2]['validity_error_by_tilt']['0.50'] * 100:.0f} %",
+                           f"{n[2]['static_cos_share_at_0.5'] * 100:.0f} %"],
+        "Lec03_Feedback": [f"{n[3]['p_final_m']:.3f} m", f"{n[3]['openloop_final_m']:.3f} m",
+                           f"{n[3]['amplitude_ratio_after_40s']['euler']:.2f}",
+                           f"{n[3]['amplitude_ratio_after_40s']['rk4']:.2f}"],
+        "Lec04_Stability_PD": [f"ζ ≈ {n[4]['fastest_settling_zeta']:.2f}", f"{n[4]['fastest_settling_s']:.2f} s",
+                               f"{n[4]['pd_phase_margin_deg']:.1f}°", f"{n[4]['pd_delay_margin_s'] * 1000:.0f} ms",
+                               f"{n[4]['unsaturated_overshoot_pct']:.0f} %",
+                               f"{n[4]['windup_overshoot_pct']['none']:.0f} %"],
+        "Lec05_LQR": [f"{n[5]['headroom_M_Nm'] * 100:.2f}·10⁻² N·m", f"{n[5]['demand_ratio_seed'][1]:.0f}×",
+                      f"{n[5]['seed_moment_demand_Nm']:.1f} N·m", f"{n[5]['lqr_dF_phase_margin_deg']:.0f}°",
+                      f"{n[5]['lqr_M_phase_margin_deg']:.0f}°", f"{n[5]['value_function_max_rel_error'] * 100:.2f} %"],
+    }
+    for folder, wanted in quotes.items():
+        text = (root / folder / "README.md").read_text()
+        for q in wanted:
+            assert q in text, f"{folder}/README.md should quote {q!r} (the demo's number)"
+    # the kind of error a sign slip makes: at rest k_p e = −w (e = r − p), as the demo measures
+    assert n[3]["pd_kp_times_error"] == pytest.approx(-0.3, abs=1e-6)
+    lec3 = (root / "Lec03_Feedback" / "README.md").read_text()
+    assert re.findall(r"k_p e = (−?)w", lec3) and set(re.findall(r"k_p e = (−?)w", lec3)) == {"−"}
+    # the kind of error an order-of-magnitude slip makes: no "10⁻³ N·m" for the moment headroom
+    assert "10⁻³` N·m" not in (root / "Lec05_LQR" / "README.md").read_text()
+
+
+def test_terminology_and_glossary():
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
+    texts = {p: p.read_text() for p in root.glob("Lec0*/README.md")}
+    for path, text in texts.items():
+        assert "bên trái mặt phẳng phức" not in text, path  # it is "nửa trái mặt phẳng phức"
+        assert "bất ổn định" not in text, path  # one term for "unstable": "không ổn định"
+    glossary = (root / "GLOSSARY.md").read_text()
+    for term in ("trị riêng", "độ quá điều chỉnh", "sai số xác lập", "hàm truyền", "nửa trái mặt phẳng phức",
+                 "không ổn định", "điều khiển được", "quan sát được", "dự trữ pha", "miền hút"):
+        assert term in glossary, term
+
+
+def test_module_readme_has_the_flow():
+    import pathlib
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "README.md").read_text()
+    assert "f(x,u) → open loop chết → feedback → PD → LQR (cầu sang RL)" in text
+    assert "Tài liệu tham khảo" in text and "GLOSSARY.md" in text
