@@ -146,7 +146,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     for folder, wanted in quotes.items():
         text = (root / folder / "README.md").read_text()
         for q in wanted:
-            assert q in text, f"{folder}/README.md should quote {q!r} (the demo's number)"
+            assert q in text or q.replace("-", "−") in text, f"{folder}/README.md should quote {q!r} (the demo's number)"
     # the kind of error a sign slip makes: at rest k_p e = −w (e = r − p), as the demo measures
     assert n[3]["pd_kp_times_error"] == pytest.approx(-0.3, abs=1e-6)
     lec3 = (root / "Lec03_Feedback" / "README.md").read_text()
