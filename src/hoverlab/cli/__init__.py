@@ -49,6 +49,7 @@ COMMANDS: dict[str, str] = {
     "realitygap": "realitygap",
     "sweep": "sweep",
     "tune": "tune",
+    "grade": "grade",
 }
 
 
