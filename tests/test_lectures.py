@@ -127,7 +127,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
         "Lec01_Robotics": [f"{n[1]['slowest_stable_attitude_rate_hz']:.1f} Hz",
                            f"ρ = {n[1]['sampled_spectral_radius']['10']:.2f}",
                            f"ρ = {n[1]['sampled_spectral_radius']['20']:.2f}",
-                           f"{n[1]['plug_in_points']['planner']['final_error_m'] * 1000:.2f} mm"],
+                           f"{n[1]['plug_in_points']['waypoint']['final_error_m'] * 1000:.2f} mm"],
         "Lec02_Dynamics": [f"{n[2]['free_fall_z_euler_m']:.3f} m", f"{n[2]['imbalance_final_y_z_theta'][2]:.2f} rad",
                            f"{n[2]['imbalance_theta_ddot']:.2f} rad/s²",
                            f"{n[2]['validity_error_by_tilt']['0.50'] * 100:.0f} %",

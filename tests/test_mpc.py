@@ -163,4 +163,4 @@ def test_policies_equal_lqr_policy_near_hover(env_id):
     batch = np.stack([small, -small])
     assert mp(batch).shape == (2, env.action_space.shape[0])
     with pytest.raises(HoverlabError, match="rotor thrusts"):
-        rl.mpc_policy(gym.make(env_id, action_level="attitude"))
+        rl.mpc_policy(gym.make(env_id.replace("-v0", "Attitude-v0")))

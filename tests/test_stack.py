@@ -85,7 +85,7 @@ def test_a_slow_attitude_loop_fails():
 def test_three_policy_levels_reproduce_the_stack():
     wp = [(0.0, [0.5, 0.2])]
     base = flight_stack(planar(), waypoints=wp).run(np.zeros(6), 2.0)["x"][1]
-    planner = flight_stack(planar(), policy=lambda t, x, w: np.array([0.5, 0.2]), policy_level="planner")
+    planner = flight_stack(planar(), policy=lambda t, x, w: np.array([0.5, 0.2]), policy_level="waypoint")
     np.testing.assert_allclose(planner.run(np.zeros(6), 2.0)["x"][1], base, atol=1e-12)
     # a position-level policy: the stack's own position controller, called as a user's function
     from hoverlab.control import PositionController
@@ -98,29 +98,29 @@ def test_three_policy_levels_reproduce_the_stack():
             state["ok"] = True
         return ctrl.update(t, {"x_hat": x_hat, "waypoint": waypoint})["attitude_sp"]
 
-    pos = flight_stack(planar(), waypoints=wp, policy=position_policy, policy_level="position")
+    pos = flight_stack(planar(), waypoints=wp, policy=position_policy, policy_level="attitude")
     np.testing.assert_allclose(pos.run(np.zeros(6), 2.0)["x"][1], base, atol=1e-9)
     # motor-level policy: LQR straight to rotor thrusts
     model = planar()
     A, B = linearize(model)
     K = lqr(A, B, np.diag([10, 10, 1, 1, 1, 0.1]), np.diag([100.0, 100.0])).K
     x_eq, u_eq = model.equilibrium()
-    motors = flight_stack(model, policy=lambda t, x, w: u_eq - (x - x_eq) @ K.T, policy_level="attitude")
+    motors = flight_stack(model, policy=lambda t, x, w: u_eq - (x - x_eq) @ K.T, policy_level="motors")
     x0 = np.array([0.2, 0.1, 0, 0, 0, 0])
     assert np.all(np.abs(motors.run(x0, 6.0)["x"][1][-1]) < 1e-2)
 
 
 def test_policy_errors_name_the_problem():
-    bad_shape = flight_stack(planar(), policy=lambda t, x, w: np.zeros(3), policy_level="position")
+    bad_shape = flight_stack(planar(), policy=lambda t, x, w: np.zeros(3), policy_level="attitude")
     with pytest.raises(HoverlabError, match=r"must return shape \(2,\)"):
         bad_shape.run(np.zeros(6), 0.1)
-    nan = flight_stack(planar(), policy=lambda t, x, w: np.array([np.nan, 0.0]), policy_level="position")
+    nan = flight_stack(planar(), policy=lambda t, x, w: np.array([np.nan, 0.0]), policy_level="attitude")
     with pytest.raises(HoverlabError, match="non-finite"):
         nan.run(np.zeros(6), 0.1)
     with pytest.raises(HoverlabError, match="policy_level"):
         flight_stack(planar(), policy=lambda t, x, w: 0, policy_level="vision")
-    with pytest.raises(HoverlabError, match="callable"):
-        flight_stack(planar(), policy=3, policy_level="planner")
+    with pytest.raises(HoverlabError, match="policy must be a function"):
+        flight_stack(planar(), policy=3, policy_level="waypoint")
 
 
 def test_batched_vehicles_each_with_their_own_mass():
@@ -220,7 +220,7 @@ def test_lqr_hover_3d_in_the_stack():
 
 
 def test_divergence_reports_time_and_state():
-    loop = flight_stack(planar(), policy=lambda t, x, w: np.array([0.3, 0.0]), policy_level="attitude")
+    loop = flight_stack(planar(), policy=lambda t, x, w: np.array([0.3, 0.0]), policy_level="motors")
     with pytest.raises(DivergenceError) as info:
         loop.run(np.zeros(6), 60.0)
     assert 0 < info.value.t < 60 and info.value.x.shape == (6,)

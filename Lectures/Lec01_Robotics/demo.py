@@ -21,7 +21,7 @@ from hoverlab.lectures import Claim, LectureResult, Verdict, format_result, pypl
 from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor
 from hoverlab.sensing import Gyro, KalmanFilter, MotionCapture
 from hoverlab.sim import c2d
-from hoverlab.stack import flight_stack
+from hoverlab.stack import REPLACED_BLOCK, PolicyLevel, flight_stack
 from hoverlab.world import Gusts
 
 TITLE = "Robotics là gì — bản đồ stack Sense–Think–Act"
@@ -62,21 +62,21 @@ def plug_in_policies(model):
     position = PositionController(model)
     started = {}
 
-    def waypoint_policy(t, x_hat, waypoint):  # level "planner": 5 Hz, outputs [y, z]
+    def waypoint_policy(t, x_hat, waypoint):  # level "waypoint": replaces the 5 Hz planner, outputs [y, z]
         return np.array([0.5, 0.3])
 
-    def attitude_sp_policy(t, x_hat, waypoint):  # level "position": 100 Hz, outputs [F, theta]
+    def attitude_sp_policy(t, x_hat, waypoint):  # level "attitude": replaces the 100 Hz position loop, outputs [F, theta]
         if not started:
             position.reset({"x": x_hat}, None)
             started["yes"] = True
         return position.update(t, {"x_hat": x_hat, "waypoint": np.array([0.5, 0.3])})["attitude_sp"]
 
-    def motor_policy(t, x_hat, waypoint):  # level "attitude": 500 Hz, outputs [F1, F2]
+    def motor_policy(t, x_hat, waypoint):  # level "motors": replaces the 500 Hz attitude loop, outputs [F1, F2]
         ref = x_eq.copy()
         ref[0:2] = [0.5, 0.3]
         return u_eq - (x_hat - ref) @ K.T
 
-    return {"planner": waypoint_policy, "position": attitude_sp_policy, "attitude": motor_policy}
+    return {"waypoint": waypoint_policy, "attitude": attitude_sp_policy, "motors": motor_policy}
 
 
 def main(out_dir=HERE / "figures") -> LectureResult:
@@ -109,7 +109,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     for level, policy in plug_in_policies(model).items():
         tr = flight_stack(model, policy=policy, policy_level=level).run(np.zeros(6), 5.0)
         plugged[level] = {"final_error_m": float(np.linalg.norm(tr["x"][1][-1, 0:2] - [0.5, 0.3])),
-                          "policy_calls": len(tr.ticks[level])}
+                          "policy_calls": len(tr.ticks[REPLACED_BLOCK[PolicyLevel(level)]])}
     quad = Quadrotor()
     res.numbers = {"measured_rates_hz": rates, "attitude_rate_sweep": {f"{k:g}": v for k, v in survived.items()},
                    "sampled_spectral_radius": {f"{k:g}": v for k, v in radius.items()},
@@ -183,7 +183,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     ax.annotate("", (0.06, 0.4), (0.94, 0.4), arrowprops=dict(arrowstyle="->", color="0.4",
                                                               connectionstyle="arc3,rad=-0.1"))
     ax.text(0.5, 0.2, "u → thế giới thay đổi → cảm nhận lại", ha="center", fontsize=8, color="0.4")
-    for lvl, (text, xpos, color) in zip(("planner", "position", "attitude"), plug):
+    for lvl, (text, xpos, color) in zip(("waypoint", "attitude", "motors"), plug):
         ax.text(xpos, 0.08, f"policy_level='{lvl}'\nsai số cuối {plugged[lvl]['final_error_m'] * 1000:.2f} mm",
                 ha="center", fontsize=7, color=color)
     ax.set_xlim(0, 1)

@@ -191,7 +191,7 @@ def _quad_kind(model):
 class _InnerLoop(Block):
     """Shared shape of the hover controllers below: read ``x_hat`` and ``waypoint``, write ``rotor_cmd``.
 
-    Also callable as ``policy(t, x_hat, waypoint)`` for ``flight_stack(..., policy_level="attitude")``.
+    Also callable as ``policy(t, x_hat, waypoint)`` for ``flight_stack(..., policy_level="motors")``.
     """
 
     name = "attitude"

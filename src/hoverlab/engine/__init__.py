@@ -15,3 +15,4 @@ from ._levels import ActionLevel as ActionLevel
 from ._gains import AttitudeGains as AttitudeGains, PositionGains as PositionGains
 from ._actuation import ActionRanges as ActionRanges, Actuation as Actuation
 from ._batch import VehicleBatch as VehicleBatch
+from ._kernels import planar_feedback_rollout as planar_feedback_rollout

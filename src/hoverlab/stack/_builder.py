@@ -13,7 +13,7 @@ from ..models import Model, PlanarQuadrotor, Quadrotor
 from ..sensing import PerfectEstimator
 from ..world import Disturbance, SumOfDisturbances
 from ._loop import FlightLoop
-from ._planning import PolicyBlock, PolicyLevel, Waypoints
+from ._planning import REPLACED_BLOCK, PolicyBlock, PolicyLevel, Waypoints
 
 #: default loop rates (Hz), from Lecture 1: attitude 500 Hz-1 kHz, position 50-100 Hz, planning 1-10 Hz
 DEFAULT_RATES = {"plant": 1000.0, "world": 1000.0, "estimator": 500.0, "planner": 5.0, "position": 100.0,
@@ -28,8 +28,11 @@ def flight_stack(plant: Model, nominal: Model | None = None, *, waypoints=None, 
     """The closed loop world -> sensors -> estimator -> planner -> position -> attitude -> mixer -> motors.
 
     ``plant`` is the true vehicle; controllers use ``nominal`` (default: the plant), so model mismatch
-    is one argument. ``policy`` replaces the block named by ``policy_level`` ("planner", "position" or
-    "attitude"), called as ``policy(t, x_hat, waypoint)`` at that block's rate. ``lqr_gain`` swaps the
+    is one argument. ``policy`` plugs in at ``policy_level`` (Lecture 1's three points, the same
+    :class:`hoverlab.engine.ActionLevel` as the RL environments): ``"waypoint"`` replaces the planner,
+    ``"attitude"`` the position controller (it outputs ``[F, attitude]``), ``"motors"`` the attitude controller
+    and mixer (it outputs rotor thrusts); it is called as ``policy(t, x_hat, waypoint)`` at the rate of the
+    block it replaces. ``lqr_gain`` swaps the
     cascaded PID for LQR about hover (it then consumes waypoints directly). ``rates`` overrides
     :data:`DEFAULT_RATES`. A tilt beyond ``max_tilt`` (rad; ``None`` for no limit) stops the run as a
     crash.
@@ -104,7 +107,7 @@ def flight_stack(plant: Model, nominal: Model | None = None, *, waypoints=None, 
         if not isinstance(s_, Block):
             raise HoverlabError(f"sensors must be hoverlab.sensing blocks (MotionCapture, Gyro, Accelerometer), got "
                                 f"{describe(s_)}", "sensors")
-    level = None if policy is None else choice("policy_level", policy_level or "position", PolicyLevel)
+    level = None if policy is None else choice("policy_level", policy_level or "attitude", PolicyLevel)
     if policy_level is not None and policy is None:
         raise HoverlabError("policy_level is given but policy is None; pass the callable to plug in")
 
@@ -123,22 +126,22 @@ def flight_stack(plant: Model, nominal: Model | None = None, *, waypoints=None, 
     blocks.append(estimator if estimator is not None else PerfectEstimator(nominal, rate_hz=r["estimator"]))
 
     def policy_block(lvl: PolicyLevel, size, names, units):
-        return PolicyBlock(policy, lvl, size, r[lvl.value], names, units)
+        return PolicyBlock(policy, lvl, size, r[REPLACED_BLOCK[lvl]], names, units)
 
     planner = Waypoints(waypoints or [(0.0, np.zeros(wp_dim))], rate_hz=r["planner"])
-    blocks.append(policy_block(PolicyLevel.PLANNER, wp_dim, *planner.outputs["waypoint"])
-                  if level is PolicyLevel.PLANNER else planner)
-    if level is PolicyLevel.ATTITUDE:
-        blocks.append(policy_block(PolicyLevel.ATTITUDE, plant.nu, plant.input.names, ("N",) * plant.nu))
+    blocks.append(policy_block(PolicyLevel.WAYPOINT, wp_dim, *planner.outputs["waypoint"])
+                  if level is PolicyLevel.WAYPOINT else planner)
+    if level is PolicyLevel.MOTORS:
+        blocks.append(policy_block(PolicyLevel.MOTORS, plant.nu, plant.input.names, ("N",) * plant.nu))
     elif lqr_gain is not None:
-        if level is PolicyLevel.POSITION:
+        if level is PolicyLevel.ATTITUDE:
             raise HoverlabError("with lqr_gain there is no position loop to replace; use policy_level "
-                                "'planner' or 'attitude'")
+                                "'waypoint' or 'motors'")
         blocks.append(LQRHover(nominal, lqr_gain, rate_hz=r["attitude"]))
     else:
         position = PositionController(nominal, rate_hz=r["position"], **(position_gains or {}))
-        blocks.append(policy_block(PolicyLevel.POSITION, 2 if planar else 4, *position.outputs["attitude_sp"])
-                      if level is PolicyLevel.POSITION else position)
+        blocks.append(policy_block(PolicyLevel.ATTITUDE, 2 if planar else 4, *position.outputs["attitude_sp"])
+                      if level is PolicyLevel.ATTITUDE else position)
         blocks.append(AttitudeController(nominal, rate_hz=r["attitude"], **(attitude_gains or {})))
         blocks.append(Mixer(nominal, rate_hz=r["attitude"]))
     blocks.append(Actuator(plant, rate_hz=r["actuator"], motor_tau=motor_tau))

@@ -2,26 +2,22 @@
 
 from __future__ import annotations
 
-from enum import Enum
 from typing import Callable
 
 import numpy as np
 
 from .._block import Block
 from .._validate import HoverlabError
+from ..engine import ActionLevel
 
 
-class PolicyLevel(str, Enum):
-    """Where a learned policy replaces a block (Lecture 1's three plug-in points)."""
+#: Lecture 1's three plug-in points: the one enum of the stack and the RL environments
+PolicyLevel = ActionLevel
 
-    PLANNER = "planner"  #: policy outputs waypoints; the cascade flies them (safest, lowest rate)
-    POSITION = "position"  #: policy outputs collective thrust + attitude setpoint (most common in RL-UAV)
-    ATTITUDE = "attitude"  #: policy outputs rotor thrusts (hardest; needs a very faithful simulator)
-
-
-#: the signal each level writes and the block it replaces
-LEVEL_OUTPUT = {PolicyLevel.PLANNER: "waypoint", PolicyLevel.POSITION: "attitude_sp",
-                PolicyLevel.ATTITUDE: "rotor_cmd"}
+#: the signal each level writes
+LEVEL_OUTPUT = {ActionLevel.WAYPOINT: "waypoint", ActionLevel.ATTITUDE: "attitude_sp", ActionLevel.MOTORS: "rotor_cmd"}
+#: the block of the stack each level replaces (its rate is that block's rate)
+REPLACED_BLOCK = {ActionLevel.WAYPOINT: "planner", ActionLevel.ATTITUDE: "position", ActionLevel.MOTORS: "attitude"}
 
 
 class Waypoints(Block):
@@ -66,7 +62,7 @@ class PolicyBlock(Block):
         self.policy = policy
         self.level = level
         self.signal = LEVEL_OUTPUT[level]
-        self.name = level.value
+        self.name = REPLACED_BLOCK[level]
         self.size = size
         self.rate_hz = rate_hz
         self.outputs = {self.signal: (tuple(names), tuple(units))}

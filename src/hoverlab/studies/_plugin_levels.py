@@ -18,7 +18,8 @@ from ._vehicle import FirmwareMotors, ImperfectState, RealisticVehicle
 
 LEVELS = ("waypoint", "attitude", "motors")
 #: the stack block each level's policy replaces, and its rate (Hz): the envs' defaults
-STACK_LEVEL = {"waypoint": "planner", "attitude": "position", "motors": "attitude"}
+#: the stack block each level replaces (the policy runs at that block's rate)
+STACK_BLOCK = {"waypoint": "planner", "attitude": "position", "motors": "attitude"}
 RATE_HZ = {"waypoint": 10.0, "attitude": 50.0, "motors": 100.0}
 TASKS = ("hover", "track")
 
@@ -88,8 +89,8 @@ def _fly(level, task, cfg, realistic, mass, seed):
     if task == "hover":
         x0[:, 0:3] = [0.2, 0.2, -0.1]
     kw = {"estimator": ImperfectState(nominal, cfg.vehicle, rate_hz=500.0)} if realistic else {}
-    loop = flight_stack(plant, nominal, policy=_policy(level, nominal, ref), policy_level=STACK_LEVEL[level],
-                        rates={STACK_LEVEL[level]: RATE_HZ[level]}, max_tilt=None, **kw)
+    loop = flight_stack(plant, nominal, policy=_policy(level, nominal, ref), policy_level=level,
+                        rates={STACK_BLOCK[level]: RATE_HZ[level]}, max_tilt=None, **kw)
     if realistic:
         loop.blocks = [FirmwareMotors(plant, cfg.vehicle, rate_hz=b.rate_hz) if b.name == "actuator" else b
                        for b in loop.blocks]
