@@ -59,11 +59,19 @@ def quat_from_euler(roll, pitch, yaw):
 @jit
 def quad_attitude(qw, qx, qy, qz, wx, wy, wz, roll_sp, pitch_sp, yaw_sp, ix, iy, iz, jx, jy, jz,
                   kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt):
-    """3D attitude loop: error ``rotvec(q^-1 q_sp)`` -> rate setpoint -> rate P(I) -> torque, with the
-    gyroscopic term ``w x J w`` cancelled; ``(ix, iy, iz)`` is the rate integral (rad/s^2) and
-    ``(jx, jy, jz)`` the nominal inertia (kg*m^2).
-    Returns ``(tx, ty, tz, ix', iy', iz')``."""
+    """3D attitude loop from Euler setpoints (rad); see :func:`quad_attitude_q`."""
     dw, dx, dy, dz = quat_from_euler(roll_sp, pitch_sp, yaw_sp)
+    return quad_attitude_q(qw, qx, qy, qz, wx, wy, wz, dw, dx, dy, dz, ix, iy, iz, jx, jy, jz,
+                           kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt)
+
+
+@jit
+def quad_attitude_q(qw, qx, qy, qz, wx, wy, wz, dw, dx, dy, dz, ix, iy, iz, jx, jy, jz,
+                    kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt):
+    """3D attitude loop: error ``rotvec(q^-1 q_sp)`` -> rate setpoint -> rate P(I) -> torque, with the
+    gyroscopic term ``w x J w`` cancelled; ``(dw, dx, dy, dz)`` is the setpoint quaternion, ``(ix, iy, iz)``
+    the rate integral (rad/s^2) and ``(jx, jy, jz)`` the nominal inertia (kg*m^2).
+    Returns ``(tx, ty, tz, ix', iy', iz')``."""
     # q_err = conj(q) * q_des
     ew = qw * dw + qx * dx + qy * dy + qz * dz
     ex = qw * dx - qx * dw - qy * dz + qz * dy

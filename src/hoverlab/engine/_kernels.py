@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _layout as L
-from ._inner import (actuate, clip, pid_axis, planar_attitude, planar_mix, planar_thrust_attitude, quad_attitude,
-                     quad_mix, quad_thrust_attitude, quat_to_rotvec, wrap_angle)
+from ._inner import (actuate, clip, pid_axis, planar_attitude, planar_mix, planar_thrust_attitude, quad_attitude_q,
+                     quad_mix, quad_thrust_attitude, quat_from_euler, quat_to_rotvec, wrap_angle)
 from ._integrate import planar_step, quadrotor_step
 from ._jit import ENABLED, jit, kernel_loop
 
@@ -88,15 +88,19 @@ def planar_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, 
 
 
 @jit
-def _quad_cost_rate(G, x, u1, u2, u3, u4, uref, r0, r1, r2, r3, r4, r5):
+def _quad_state_cost(G, x, r0, r1, r2, r3, r4, r5):
     rx, ry, rz = quat_to_rotvec(x[6], x[7], x[8], x[9])
     e0, e1, e2, e3, e4, e5 = x[0] - r0, x[1] - r1, x[2] - r2, x[3] - r3, x[4] - r4, x[5] - r5
-    d1, d2, d3, d4 = u1 - uref, u2 - uref, u3 - uref, u4 - uref
     q = L.QG_Q
     return (G[q] * e0 * e0 + G[q + 1] * e1 * e1 + G[q + 2] * e2 * e2 + G[q + 3] * e3 * e3 + G[q + 4] * e4 * e4
             + G[q + 5] * e5 * e5 + G[q + 6] * rx * rx + G[q + 7] * ry * ry + G[q + 8] * rz * rz
-            + G[q + 9] * x[10] * x[10] + G[q + 10] * x[11] * x[11] + G[q + 11] * x[12] * x[12]
-            + G[L.QG_R] * d1 * d1 + G[L.QG_R + 1] * d2 * d2 + G[L.QG_R + 2] * d3 * d3 + G[L.QG_R + 3] * d4 * d4)
+            + G[q + 9] * x[10] * x[10] + G[q + 10] * x[11] * x[11] + G[q + 11] * x[12] * x[12])
+
+
+@jit
+def _quad_input_cost(G, u1, u2, u3, u4, uref):
+    d1, d2, d3, d4 = u1 - uref, u2 - uref, u3 - uref, u4 - uref
+    return G[L.QG_R] * d1 * d1 + G[L.QG_R + 1] * d2 * d2 + G[L.QG_R + 2] * d3 * d3 + G[L.QG_R + 3] * d4 * d4
 
 
 @jit
@@ -123,6 +127,9 @@ def quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt
         sf = B[L.Q_F_HOVER, i] + a0 * B[L.Q_F_SPREAD, i]
         sr, sp, sy = a1 * G[L.QG_TILT_RANGE], a2 * G[L.QG_TILT_RANGE], a3 * G[L.QG_YAW_RANGE]
     cost = 0.0 * x[0]
+    # the setpoint quaternion changes only when the setpoint does (each policy step, or each position update)
+    dw, dx, dy, dz = quat_from_euler(sr, sp, sy)
+    sc0 = _quad_state_cost(G, x, T[0, 0, i], T[0, 1, i], T[0, 2, i], T[0, 3, i], T[0, 4, i], T[0, 5, i])
     for k in range(n_sub):
         if level == 2 and k % pos_every == 0:
             dtp = pos_every * dt
@@ -135,10 +142,11 @@ def quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt
                                 G[L.QG_KD + 2], G[L.QG_ACC_LO + 2], G[L.QG_ACC_HI + 2], dtp)
             sf, sr, sp, sy = quad_thrust_attitude(ax, ay, az, 0.0 * ax, G[L.QG_GRAV], B[L.Q_TPA, i],
                                                   G[L.QG_TILT_MAX], G[L.QG_THRUST_MAX])
+            dw, dx, dy, dz = quat_from_euler(sr, sp, sy)
         if level >= 1 and k % att_every == 0:
             a = L.QG_KP_ATT
-            tx, ty, tz, rx_i, ry_i, rz_i = quad_attitude(
-                x[6], x[7], x[8], x[9], x[10], x[11], x[12], sr, sp, sy, rx_i, ry_i, rz_i,
+            tx, ty, tz, rx_i, ry_i, rz_i = quad_attitude_q(
+                x[6], x[7], x[8], x[9], x[10], x[11], x[12], dw, dx, dy, dz, rx_i, ry_i, rz_i,
                 G[L.QG_INERTIA], G[L.QG_INERTIA + 1], G[L.QG_INERTIA + 2], G[a], G[a + 1], G[a + 2],
                 G[L.QG_KP_RATE], G[L.QG_KP_RATE + 1], G[L.QG_KP_RATE + 2], G[L.QG_KI_RATE], G[L.QG_KI_RATE + 1],
                 G[L.QG_KI_RATE + 2], att_every * dt)
@@ -146,12 +154,12 @@ def quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt
         lag = G[L.QG_LAG]
         u1, u2 = actuate(u1, c1, gain, lag, fmax), actuate(u2, c2, gain, lag, fmax)
         u3, u4 = actuate(u3, c3, gain, lag, fmax), actuate(u4, c4, gain, lag, fmax)
-        cr0 = _quad_cost_rate(G, x, u1, u2, u3, u4, uref, T[k, 0, i], T[k, 1, i], T[k, 2, i], T[k, 3, i],
-                              T[k, 4, i], T[k, 5, i])
         x = quadrotor_step(method, x, u1, u2, u3, u4, fx, fy, fz, m, ixx, iyy, izz, arm, kt, g, dt)
-        cr1 = _quad_cost_rate(G, x, u1, u2, u3, u4, uref, T[k + 1, 0, i], T[k + 1, 1, i], T[k + 1, 2, i],
-                              T[k + 1, 3, i], T[k + 1, 4, i], T[k + 1, 5, i])
-        cost = cost + 0.5 * dt * (cr0 + cr1)
+        sc1 = _quad_state_cost(G, x, T[k + 1, 0, i], T[k + 1, 1, i], T[k + 1, 2, i], T[k + 1, 3, i],
+                               T[k + 1, 4, i], T[k + 1, 5, i])
+        # trapezoid on the step, the input held: 0.5 (c(x_k, u_k) + c(x_k+1, u_k))
+        cost = cost + 0.5 * dt * (sc0 + sc1) + dt * _quad_input_cost(G, u1, u2, u3, u4, uref)
+        sc0 = sc1
     bound = G[L.QG_DIV]
     ok = np.isfinite(cost)
     for j in range(13):

@@ -49,6 +49,14 @@ class HoverEnv(gym.Env):
                       b.att_every, b.pos_every, b.method, b.dt, self.task._xinv, self.task.reference is not None,
                       self.task.position_limit)
         self._ashape = (self.task.action_dim,)
+        # what step() reads, bound once
+        self._action_view = b.B[self._act, 0]
+        self._obs_view = self.task._obs[:, 0]
+        self._kernel, self._kernel_args = K.single_kernel(*self._args)
+        self._track = self.task.reference is not None
+        self._dt = self.task.dt
+        self._rate_penalty = float(self.task.action_rate_penalty)
+        self._noise = float(self.task.obs_noise_std)
         self._ended = True
         self.steps = 0
         self.t = 0.0
@@ -91,36 +99,35 @@ class HoverEnv(gym.Env):
         return task.observation(self.np_random)[0], {"cost": 0.0, "t": 0.0}
 
     def step(self, action):
+        # one compiled call does the work; the Python around it is kept to the few lines Gymnasium needs
         if self._ended:
             raise gym.error.ResetNeeded("the episode has ended (or never started): call reset() before step()")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self._ashape:
             raise ValueError(f"action must have shape {self._ashape} (normalized to [-1, 1]), got {a.shape}")
         task = self.task
-        if task.reference is not None:
+        if self._track:
             task._fill_reference(self.t)
-        task.batch.B[self._act, 0] = a
-        cost, crashed = K.step_all(*self._args)
+        self._action_view[:] = a
+        cost, crashed = self._kernel(*self._kernel_args)
         if cost != cost and crashed and not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a}")
-        cost = float(cost)
         self.steps += 1
-        self.t = self.steps * task.dt
+        self.t = self.steps * self._dt
         reward = -cost
-        if task.action_rate_penalty:
+        if self._rate_penalty:
             a_c = np.clip(a, -1.0, 1.0)
-            reward -= task.action_rate_penalty * float(np.sum((a_c - self.prev_action) ** 2))
+            reward -= self._rate_penalty * float(np.sum((a_c - self.prev_action) ** 2))
             self.prev_action = a_c
-        terminated = bool(crashed)
-        if terminated:
+        if crashed:
             reward -= task.crash_penalty
         truncated = self.steps >= self.max_steps
-        self._ended = terminated or truncated
-        obs = task._obs[:, 0].astype(np.float32)
-        if task.obs_noise_std > 0:
-            obs = np.clip(obs + task.obs_noise_std * self.np_random.standard_normal(obs.shape), -OBS_BOUND,
+        self._ended = crashed or truncated
+        obs = self._obs_view.astype(np.float32)
+        if self._noise:
+            obs = np.clip(obs + self._noise * self.np_random.standard_normal(obs.shape), -OBS_BOUND,
                           OBS_BOUND).astype(np.float32)
-        return obs, reward, terminated, truncated, {"cost": cost, "t": self.t}
+        return obs, float(reward), bool(crashed), truncated, {"cost": float(cost), "t": self.t}
 
     def render(self):
         if self.render_mode != "rgb_array":

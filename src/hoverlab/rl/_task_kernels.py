@@ -147,6 +147,17 @@ def step_all(planar, B, G, T, O, C, level, n_sub, att_every, pos_every, method, 
     return B[L.Q_COST, 0], C[0]
 
 
+def single_kernel(planar, B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit):
+    """``(callable, args)`` with ``callable(*args) == step_all(...)``: the compiled kernel itself when there is
+    one (no Python in between), else :func:`step_all`."""
+    args = (planar, B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit)
+    if not ENABLED:
+        return step_all, args
+    if planar:
+        return _kernel("_planar_step_all", B.shape[1]), args[1:]
+    return _kernel("_quad_step_all", B.shape[1]), args[1:5] + args[5:13] + args[14:]
+
+
 def observe_all(planar, B, T, O, C, k, xinv, track, limit):
     """Observation and crash flags from the buffer's current state against reference row ``k`` of ``T``."""
     if ENABLED:
