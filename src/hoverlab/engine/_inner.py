@@ -10,23 +10,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import kernel
 
 
-@jit(inline="always")
+@kernel(inline=True)
 def clip(x, lo, hi):
     """``min(max(x, lo), hi)`` for numbers and arrays alike."""
     return np.minimum(np.maximum(x, lo), hi)
 
 
-@jit
+@kernel
 def wrap_angle(a):
     """Angle wrapped to [-pi, pi), rad."""
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 # -- attitude: attitude error -> rate setpoint -> rate PI -> moments ------------------------------------------
-@jit
+@kernel
 def planar_attitude(theta, omega, theta_sp, rate_integral, kp_att, kp_rate, ki_rate, inertia, dt):
     """Pitch loop of the planar quadrotor. Returns ``(moment (N*m), new rate integral (rad/s^2))``."""
     e_rate = kp_att * (theta_sp - theta) - omega
@@ -34,7 +34,7 @@ def planar_attitude(theta, omega, theta_sp, rate_integral, kp_att, kp_rate, ki_r
     return inertia * alpha, rate_integral + ki_rate * e_rate * dt
 
 
-@jit
+@kernel
 def quat_to_rotvec(qw, qx, qy, qz):
     """Rotation vector (axis * angle, rad) of a unit quaternion, the shorter rotation."""
     sign = 1.0 - 2.0 * (qw < 0.0)
@@ -46,7 +46,7 @@ def quat_to_rotvec(qw, qx, qy, qz):
     return qx * scale, qy * scale, qz * scale
 
 
-@jit
+@kernel
 def quat_from_euler(roll, pitch, yaw):
     """Quaternion of Z-Y-X Euler angles (rad), scalar first."""
     cr, sr = np.cos(0.5 * roll), np.sin(0.5 * roll)
@@ -56,7 +56,7 @@ def quat_from_euler(roll, pitch, yaw):
             cr * cp * sy - sr * sp * cy)
 
 
-@jit
+@kernel
 def quad_attitude(qw, qx, qy, qz, wx, wy, wz, roll_sp, pitch_sp, yaw_sp, ix, iy, iz, jx, jy, jz,
                   kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt):
     """3D attitude loop from Euler setpoints (rad); see :func:`quad_attitude_q`."""
@@ -65,7 +65,7 @@ def quad_attitude(qw, qx, qy, qz, wx, wy, wz, roll_sp, pitch_sp, yaw_sp, ix, iy,
                            kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt)
 
 
-@jit
+@kernel
 def quad_attitude_q(qw, qx, qy, qz, wx, wy, wz, dw, dx, dy, dz, ix, iy, iz, jx, jy, jz,
                     kpa_x, kpa_y, kpa_z, kpr_x, kpr_y, kpr_z, kir_x, kir_y, kir_z, dt):
     """3D attitude loop: error ``rotvec(q^-1 q_sp)`` -> rate setpoint -> rate P(I) -> torque, with the
@@ -83,7 +83,7 @@ def quad_attitude_q(qw, qx, qy, qz, wx, wy, wz, dw, dx, dy, dz, ix, iy, iz, jx, 
     return tx, ty, tz, ix + kir_x * erx * dt, iy + kir_y * ery * dt, iz + kir_z * erz * dt
 
 
-@jit
+@kernel
 def quad_torque(jx, jy, jz, wx, wy, wz, ax, ay, az):
     """Torque ``J alpha + w x (J w)`` for a diagonal inertia ``(jx, jy, jz)`` (kg*m^2)."""
     return (jx * ax + (wy * jz * wz - wz * jy * wy), jy * ay + (wz * jx * wx - wx * jz * wz),
@@ -91,7 +91,7 @@ def quad_torque(jx, jy, jz, wx, wy, wz, ax, ay, az):
 
 
 # -- position: PID on position (derivative on the measured velocity, clamping anti-windup) ------------------
-@jit
+@kernel
 def pid_axis(error, velocity, integral, kp, ki, kd, lo, hi, dt):
     """One axis of the position PID: ``u = clip(kp e + I - kd v, lo, hi)``; the integral stops while the
     output is saturated in the error's direction. Returns ``(u, new integral)``."""
@@ -102,7 +102,7 @@ def pid_axis(error, velocity, integral, kp, ki, kd, lo, hi, dt):
     return u, integral + inc * (1.0 - pushing_out)
 
 
-@jit
+@kernel
 def planar_thrust_attitude(ay, az, gravity, thrust_per_accel, tilt_max, thrust_max):
     """Desired acceleration (m/s^2) -> collective thrust (N) and pitch setpoint (rad), tilt limited.
 
@@ -113,7 +113,7 @@ def planar_thrust_attitude(ay, az, gravity, thrust_per_accel, tilt_max, thrust_m
     return thrust, theta
 
 
-@jit
+@kernel
 def quad_thrust_attitude(ax, ay, az, yaw, gravity, thrust_per_accel, tilt_max, thrust_max):
     """Desired acceleration (m/s^2) and yaw (rad) -> ``(thrust (N), roll, pitch, yaw)`` setpoint."""
     azg = az + gravity
@@ -132,14 +132,14 @@ def quad_thrust_attitude(ax, ay, az, yaw, gravity, thrust_per_accel, tilt_max, t
 
 
 # -- mixer: wrench -> rotor thrusts, attitude first -------------------------------------------------------
-@jit
+@kernel
 def _room(c, d, f_max):
     """Largest s >= 0 with 0 <= c + s d <= f_max for one rotor (huge when d = 0)."""
     num = 0.5 * f_max + np.sign(d) * (0.5 * f_max - c)
     return num / np.maximum(np.abs(d), 1e-300)
 
 
-@jit
+@kernel
 def planar_mix(thrust, moment, arm, f_max):
     """``[F, M]`` -> ``[f1, f2]`` (N) with the nominal arm (m). When the request cannot be met the moment is
     scaled down before the collective thrust is touched (the firmware's thrust capping)."""
@@ -149,7 +149,7 @@ def planar_mix(thrust, moment, arm, f_max):
     return clip(c - s * d, 0.0, f_max), clip(c + s * d, 0.0, f_max)
 
 
-@jit
+@kernel
 def quad_mix(thrust, tx, ty, tz, arm, torque_per_thrust, f_max):
     """``[F, tau_x, tau_y, tau_z]`` -> ``[f1..f4]`` (N), X configuration, attitude first."""
     a = arm / np.sqrt(2.0)
@@ -164,7 +164,7 @@ def quad_mix(thrust, tx, ty, tz, arm, torque_per_thrust, f_max):
 
 
 # -- actuator: motor gain, first-order lag, true limits ------------------------------------------------------
-@jit
+@kernel
 def actuate(u_prev, command, gain, lag_alpha, f_max_true):
     """True rotor thrust (N): ``gain * command`` clipped to ``[0, f_max_true]``, reached through a first-order
     lag (``lag_alpha = 1 - exp(-dt/tau)``; 1 for no lag)."""

@@ -10,8 +10,8 @@ from enum import Enum
 
 import numpy as np
 
-from ._jit import jit
-from ._physics import planar_rhs_c, quadrotor_rhs_c
+from ._jit import kernel
+from ._physics import planar_rhs, quadrotor_rhs
 
 
 
@@ -27,10 +27,10 @@ class Method(str, Enum):
 METHOD_CODE = {"euler": 0, "semi_implicit": 1, "rk4": 2}
 
 
-@jit(inline="always")
+@kernel(inline=True)
 def planar_step(method, y, z, th, vy, vz, om, f1, f2, fy, fz, mass, inertia, arm, g, dt):
     """Advance the planar quadrotor by ``dt`` (s); returns the new ``(y, z, theta, vy, vz, omega)``."""
-    d1 = planar_rhs_c(th, vy, vz, om, f1, f2, fy, fz, mass, inertia, arm, g)
+    d1 = planar_rhs(th, vy, vz, om, f1, f2, fy, fz, mass, inertia, arm, g)
     if method == 0:
         return (y + dt * d1[0], z + dt * d1[1], th + dt * d1[2], vy + dt * d1[3], vz + dt * d1[4],
                 om + dt * d1[5])
@@ -38,11 +38,11 @@ def planar_step(method, y, z, th, vy, vz, om, f1, f2, fy, fz, mass, inertia, arm
         vy1, vz1, om1 = vy + dt * d1[3], vz + dt * d1[4], om + dt * d1[5]
         return y + dt * vy1, z + dt * vz1, th + dt * om1, vy1, vz1, om1
     h = 0.5 * dt
-    d2 = planar_rhs_c(th + h * d1[2], vy + h * d1[3], vz + h * d1[4], om + h * d1[5], f1, f2, fy, fz, mass, inertia,
+    d2 = planar_rhs(th + h * d1[2], vy + h * d1[3], vz + h * d1[4], om + h * d1[5], f1, f2, fy, fz, mass, inertia,
                       arm, g)
-    d3 = planar_rhs_c(th + h * d2[2], vy + h * d2[3], vz + h * d2[4], om + h * d2[5], f1, f2, fy, fz, mass, inertia,
+    d3 = planar_rhs(th + h * d2[2], vy + h * d2[3], vz + h * d2[4], om + h * d2[5], f1, f2, fy, fz, mass, inertia,
                       arm, g)
-    d4 = planar_rhs_c(th + dt * d3[2], vy + dt * d3[3], vz + dt * d3[4], om + dt * d3[5], f1, f2, fy, fz, mass,
+    d4 = planar_rhs(th + dt * d3[2], vy + dt * d3[3], vz + dt * d3[4], om + dt * d3[5], f1, f2, fy, fz, mass,
                       inertia, arm, g)
     s = dt / 6.0
     return (y + s * (d1[0] + 2.0 * (d2[0] + d3[0]) + d4[0]), z + s * (d1[1] + 2.0 * (d2[1] + d3[1]) + d4[1]),
@@ -50,26 +50,26 @@ def planar_step(method, y, z, th, vy, vz, om, f1, f2, fy, fz, mass, inertia, arm
             vz + s * (d1[4] + 2.0 * (d2[4] + d3[4]) + d4[4]), om + s * (d1[5] + 2.0 * (d2[5] + d3[5]) + d4[5]))
 
 
-@jit
+@kernel
 def _quad_rhs_x(x, f1, f2, f3, f4, fx, fy, fz, m, ixx, iyy, izz, arm, kt, g):
-    return quadrotor_rhs_c(x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], f1, f2, f3, f4, fx, fy, fz,
+    return quadrotor_rhs(x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11], x[12], f1, f2, f3, f4, fx, fy, fz,
                            m, ixx, iyy, izz, arm, kt, g)
 
 
-@jit
+@kernel
 def _axpy(x, h, d):
     return (x[0] + h * d[0], x[1] + h * d[1], x[2] + h * d[2], x[3] + h * d[3], x[4] + h * d[4], x[5] + h * d[5],
             x[6] + h * d[6], x[7] + h * d[7], x[8] + h * d[8], x[9] + h * d[9], x[10] + h * d[10],
             x[11] + h * d[11], x[12] + h * d[12])
 
 
-@jit
+@kernel
 def _normalized(x):
     n = np.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
     return (x[0], x[1], x[2], x[3], x[4], x[5], x[6] / n, x[7] / n, x[8] / n, x[9] / n, x[10], x[11], x[12])
 
 
-@jit
+@kernel
 def quadrotor_step(method, x, f1, f2, f3, f4, fx, fy, fz, m, ixx, iyy, izz, arm, kt, g, dt):
     """Advance the 13-state quadrotor ``x`` (a tuple) by ``dt`` (s), then renormalize the quaternion."""
     d1 = _quad_rhs_x(x, f1, f2, f3, f4, fx, fy, fz, m, ixx, iyy, izz, arm, kt, g)

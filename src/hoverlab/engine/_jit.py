@@ -1,13 +1,18 @@
-"""Compilation switch: Numba when it is installed and ``HOVERLAB_JIT`` is not ``0``, plain Python otherwise.
+"""Compilation: plain NumPy functions, and their Numba twins for the kernels.
 
-Every kernel of the engine is written once, in a scalar style that Numba compiles for one vehicle and
-NumPy broadcasts over a whole batch (the per-vehicle functions index their arrays with ``i``, an integer
-under Numba and ``slice(None)`` in the NumPy fallback). So both paths run the same lines of code.
+Every function of the engine is written once, in a scalar style that NumPy broadcasts over arrays (any
+leading shape; the flight stack's blocks and the reference ``f`` call these plain functions) and that
+Numba compiles for one vehicle. :func:`twins` builds the compiled versions: a copy of each marked function
+whose global names point at the other compiled copies, so a compiled kernel calls compiled helpers while
+the plain functions stay plain NumPy (no compilation when the flight stack or a test calls them). The
+per-vehicle functions index their arrays with ``i``: an integer in the compiled loops, ``slice(None)`` in the
+NumPy fallback (``HOVERLAB_JIT=0``, or Numba missing), which therefore runs the same lines of code.
 """
 
 from __future__ import annotations
 
 import os
+import types
 
 try:  # Numba is optional: without it the NumPy fallback gives the same numbers, only slower
     import numba
@@ -19,20 +24,61 @@ ENABLED = numba is not None and os.environ.get("HOVERLAB_JIT", "1") != "0"
 
 # Fast-math without 'nnan'/'ninf': divergence detection must still see NaN and inf.
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+_MARK = "_hoverlab_kernel"
 
 
-def jit(fn=None, *, parallel: bool = False, inline: str = "never"):
-    """``numba.njit(cache=True)`` with the engine's fast-math flags, or the function itself."""
-    def wrap(f):
-        if not ENABLED:
-            return f
-        return numba.njit(cache=True, fastmath=_FASTMATH, parallel=parallel, error_model="numpy", inline=inline)(f)
-    return wrap if fn is None else wrap(fn)
+def kernel(fn=None, *, inline: bool = False):
+    """Mark a plain function for compilation by :func:`twins` (it is returned unchanged). ``inline``: Numba
+    inlines it into its callers (small helpers in hot loops)."""
+    def mark(f):
+        setattr(f, _MARK, {"inline": "always" if inline else "never"})
+        return f
+    return mark if fn is None else mark(fn)
+
+
+class Twins:
+    """Compiled copies of the marked functions of some modules, by name (the plain functions without Numba)."""
+
+    def __init__(self, modules, base: "Twins | None" = None):
+        self._plain = dict(base._plain) if base else {}
+        self._globals = dict(base._globals) if base else {}
+        new = {}
+        for m in modules:
+            # a name that already holds a compiled twin keeps it (modules import each other's plain functions)
+            self._globals.update({k: v for k, v in vars(m).items()
+                                  if not k.startswith("__") and not (k in self._plain and self._plain[k] is v)})
+            for name, f in vars(m).items():
+                if isinstance(f, types.FunctionType) and hasattr(f, _MARK) and f.__module__ == m.__name__:
+                    if name in self._plain and self._plain[name] is not f:
+                        raise RuntimeError(f"two engine kernels are named {name!r}")
+                    self._plain[name] = new[name] = f
+        if ENABLED:
+            for name, f in new.items():  # names resolve lazily, so the order does not matter
+                self._globals[name] = self._compile(f, parallel=False)
+
+    def _compile(self, f, parallel):
+        copy = types.FunctionType(f.__code__, self._globals, f.__name__, f.__defaults__, f.__closure__)
+        copy.__qualname__, copy.__module__ = f.__qualname__ + ("_parallel" if parallel else ""), f.__module__
+        return numba.njit(cache=True, fastmath=_FASTMATH, error_model="numpy", parallel=parallel,
+                          inline=getattr(f, _MARK)["inline"])(copy)
+
+    def __getitem__(self, name):
+        """The compiled function (the plain one without Numba)."""
+        return self._globals[name] if ENABLED else self._plain[name]
+
+    def parallel(self, name):
+        """A ``parallel=True`` compilation of ``name`` (its ``prange`` loops run on Numba's threads)."""
+        return self._compile(self._plain[name], parallel=True) if ENABLED else self._plain[name]
+
+
+def twins(*modules, base: Twins | None = None) -> Twins:
+    return Twins(modules, base)
 
 
 def kernel_loop():
-    """``numba.prange`` when compiling (a parallel loop where the kernel asks for it), else ``range``."""
-    return numba.prange if ENABLED else range
+    """``numba.prange`` (a parallel loop in the kernels compiled with ``parallel=True``, a plain loop in the
+    others), else ``range``."""
+    return numba.prange if numba is not None else range
 
 
 def set_num_threads(n: int) -> None:

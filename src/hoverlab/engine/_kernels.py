@@ -16,12 +16,15 @@ from . import _layout as L
 from ._inner import (actuate, clip, pid_axis, planar_attitude, planar_mix, planar_thrust_attitude, quad_attitude_q,
                      quad_mix, quad_thrust_attitude, quat_from_euler, quat_to_rotvec, wrap_angle)
 from ._integrate import planar_step, quadrotor_step
-from ._jit import ENABLED, jit, kernel_loop
+import sys
+
+from . import _inner, _integrate, _physics
+from ._jit import ENABLED, kernel, kernel_loop, twins
 
 _prange = kernel_loop()
 
 
-@jit
+@kernel
 def _planar_cost_rate(G, y, z, th, vy, vz, om, u1, u2, uref, ry, rz, rvy, rvz):
     ey, ez, eth, evy, evz = y - ry, z - rz, wrap_angle(th), vy - rvy, vz - rvz
     d1, d2 = u1 - uref, u2 - uref
@@ -29,7 +32,7 @@ def _planar_cost_rate(G, y, z, th, vy, vz, om, u1, u2, uref, ry, rz, rvy, rvz):
             + G[L.PG_Q + 4] * evz * evz + G[L.PG_Q + 5] * om * om + G[L.PG_R] * d1 * d1 + G[L.PG_R + 1] * d2 * d2)
 
 
-@jit
+@kernel
 def planar_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt):
     """One policy step of planar vehicle ``i`` (an index, or ``slice(None)`` for all in NumPy)."""
     y, z, th = B[L.P_X, i] * 1.0, B[L.P_X + 1, i] * 1.0, B[L.P_X + 2, i] * 1.0
@@ -87,7 +90,7 @@ def planar_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, 
     return cost
 
 
-@jit
+@kernel
 def _quad_state_cost(G, x, r0, r1, r2, r3, r4, r5):
     rx, ry, rz = quat_to_rotvec(x[6], x[7], x[8], x[9])
     e0, e1, e2, e3, e4, e5 = x[0] - r0, x[1] - r1, x[2] - r2, x[3] - r3, x[4] - r4, x[5] - r5
@@ -97,13 +100,13 @@ def _quad_state_cost(G, x, r0, r1, r2, r3, r4, r5):
             + G[q + 9] * x[10] * x[10] + G[q + 10] * x[11] * x[11] + G[q + 11] * x[12] * x[12])
 
 
-@jit
+@kernel
 def _quad_input_cost(G, u1, u2, u3, u4, uref):
     d1, d2, d3, d4 = u1 - uref, u2 - uref, u3 - uref, u4 - uref
     return G[L.QG_R] * d1 * d1 + G[L.QG_R + 1] * d2 * d2 + G[L.QG_R + 2] * d3 * d3 + G[L.QG_R + 3] * d4 * d4
 
 
-@jit
+@kernel
 def quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt):
     """One policy step of 3D vehicle ``i`` (an index, or ``slice(None)`` for all in NumPy)."""
     x = (B[0, i] * 1.0, B[1, i] * 1.0, B[2, i] * 1.0, B[3, i] * 1.0, B[4, i] * 1.0, B[5, i] * 1.0, B[6, i] * 1.0,
@@ -175,26 +178,29 @@ def quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt
     return cost
 
 
-def _planar_batch_py(B, G, T, level, n_sub, att_every, pos_every, method, dt):
+@kernel
+def _planar_batch(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     for i in _prange(B.shape[1]):
         planar_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt)
 
 
-def _quad_batch_py(B, G, T, level, n_sub, att_every, pos_every, method, dt):
+@kernel
+def _quad_batch(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     for i in _prange(B.shape[1]):
         quad_vehicle_step(B, G, T, i, level, n_sub, att_every, pos_every, method, dt)
 
 
-_planar_batch = {False: jit(_planar_batch_py), True: jit(_planar_batch_py, parallel=True)}
-_quad_batch = {False: jit(_quad_batch_py), True: jit(_quad_batch_py, parallel=True)}
-#: batches at least this large use the parallel loops
+
+
+#: batches at least this large use the parallel loops (below, starting threads costs more than it saves)
 PARALLEL_MIN = 512
 
 
 def planar_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     """All planar vehicles of ``B`` one policy step (compiled loop, or one broadcast NumPy call)."""
     if ENABLED:
-        _planar_batch[B.shape[1] >= PARALLEL_MIN](B, G, T, level, n_sub, att_every, pos_every, method, dt)
+        fn = _PARALLEL["_planar_batch"] if B.shape[1] >= PARALLEL_MIN else COMPILED["_planar_batch"]
+        fn(B, G, T, level, n_sub, att_every, pos_every, method, dt)
     else:
         planar_vehicle_step(B, G, T, slice(None), level, n_sub, att_every, pos_every, method, dt)
 
@@ -202,13 +208,14 @@ def planar_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
 def quad_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     """All 3D vehicles of ``B`` one policy step."""
     if ENABLED:
-        _quad_batch[B.shape[1] >= PARALLEL_MIN](B, G, T, level, n_sub, att_every, pos_every, method, dt)
+        fn = _PARALLEL["_quad_batch"] if B.shape[1] >= PARALLEL_MIN else COMPILED["_quad_batch"]
+        fn(B, G, T, level, n_sub, att_every, pos_every, method, dt)
     else:
         quad_vehicle_step(B, G, T, slice(None), level, n_sub, att_every, pos_every, method, dt)
 
 
 # -- linear state feedback at the physics rate (the benchmark's fused loop, and simulate's fast path) -------
-@jit(inline="always")
+@kernel(inline=True)
 def _planar_feedback_one(X, P, K, i, method, dt):
     y, z, th, vy, vz, om = X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i]
     h, fmax = P[4, i], P[5, i]
@@ -219,7 +226,7 @@ def _planar_feedback_one(X, P, K, i, method, dt):
     X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i] = y, z, th, vy, vz, om
 
 
-@jit
+@kernel
 def _planar_feedback_loop(X, P, K, steps, method, dt):
     n = X.shape[1]
     # one loop nest per method, so the integrator is a constant inside the vehicle loop
@@ -243,7 +250,12 @@ def planar_feedback_rollout(X, P, K, steps, method, dt):
     ``X`` is ``(6, N)`` (error from hover), ``P`` is ``(6, N)``: mass, inertia, arm, g, hover rotor thrust,
     rotor limit (SI). One fused loop over vehicles innermost, so the compiler can vectorize it."""
     if ENABLED:
-        _planar_feedback_loop(X, P, K, int(steps), int(method), float(dt))
+        COMPILED["_planar_feedback_loop"](X, P, K, int(steps), int(method), float(dt))
     else:
         for _ in range(int(steps)):
             _planar_feedback_one(X, P, K, slice(None), int(method), float(dt))
+
+
+#: the compiled twins of the engine's functions (physics, integrators, inner loops, kernels), by name
+COMPILED = twins(_physics, _integrate, _inner, sys.modules[__name__])
+_PARALLEL = {name: COMPILED.parallel(name) for name in ("_planar_batch", "_quad_batch")}

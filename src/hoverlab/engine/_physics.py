@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import kernel
 
 
 def double_integrator_rhs(p, v, force, f_ext, mass):
@@ -30,6 +30,7 @@ def pendulum_rhs(theta, omega, torque, tau_ext, mass, length, gravity, damping):
     return omega, alpha
 
 
+@kernel(inline=True)
 def planar_rhs(theta, vy, vz, omega, f1, f2, fy, fz, mass, inertia, arm, gravity):
     """Planar quadrotor ``[y, z, theta, vy, vz, omega]`` under rotor thrusts ``f1, f2`` (N) and a world
     force ``(fy, fz)`` (N): ``y_ddot = -(F/m) sin(theta) + fy/m``, ``z_ddot = (F/m) cos(theta) - g + fz/m``,
@@ -40,6 +41,7 @@ def planar_rhs(theta, vy, vz, omega, f1, f2, fy, fz, mass, inertia, arm, gravity
     return vy, vz, omega, ay, az, (f2 - f1) * arm / inertia
 
 
+@kernel(inline=True)
 def quadrotor_rhs(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f1, f2, f3, f4, fx, fy, fz,
                   mass, ixx, iyy, izz, arm, torque_per_thrust, gravity):
     """Rigid-body quadrotor, X configuration (Crazyflie M1..M4), body FLU, world z up, quaternion
@@ -63,8 +65,3 @@ def quadrotor_rhs(vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, f1, f2, f3, f4, fx, fy
     dwy = (ty - (ixx - izz) * wz * wx) / iyy
     dwz = (tz - (iyy - ixx) * wx * wy) / izz
     return vx, vy, vz, ax, ay, az, dqw, dqx, dqy, dqz, dwx, dwy, dwz
-
-
-# compiled twins for the kernels (the same Python functions)
-planar_rhs_c = jit(planar_rhs, inline="always")
-quadrotor_rhs_c = jit(quadrotor_rhs, inline="always")

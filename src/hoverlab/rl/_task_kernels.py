@@ -6,11 +6,14 @@ step, which fuses the engine's vehicle step with them so one call per policy ste
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from ..engine import _layout as L
 from ..engine._inner import quat_to_rotvec, wrap_angle
-from ..engine._jit import ENABLED, jit, kernel_loop
+from ..engine._jit import ENABLED, kernel, kernel_loop, twins
+from ..engine import _kernels as _engine_kernels
 from ..engine._kernels import planar_vehicle_step, quad_vehicle_step
 
 _prange = kernel_loop()
@@ -19,33 +22,33 @@ _prange = kernel_loop()
 OBS_BOUND = 50.0
 
 
-@jit
+@kernel
 def _bounded(v):
     """NaN -> 0, then clipped to +-OBS_BOUND (a diverged state still gives a valid observation)."""
     return np.minimum(np.maximum(np.nan_to_num(v), -OBS_BOUND), OBS_BOUND)
 
 
-@jit
+@kernel
 def planar_errors(y, z, th, vy, vz, om, ry, rz, rvy, rvz):
     """Error ``[y, z, theta, vy, vz, omega] - reference`` (theta wrapped to [-pi, pi)), m, rad, m/s, rad/s."""
     return y - ry, z - rz, wrap_angle(th), vy - rvy, vz - rvz, om
 
 
-@jit
+@kernel
 def planar_crashed(ey, ez, th, limit):
     """More than ``limit`` (m) from the reference on an axis, or tilted past 90 degrees, or not finite."""
     ok = (np.abs(ey) <= limit) & (np.abs(ez) <= limit) & (np.abs(th) <= 0.5 * np.pi)
     return ~ok
 
 
-@jit
+@kernel
 def quad_errors(x0, x1, x2, x3, x4, x5, qw, qx, qy, qz, wx, wy, wz, r0, r1, r2, r3, r4, r5):
     """12-D error ``[p, v, r, w]`` (r: rotation vector of the attitude, rad) about a hover reference."""
     rx, ry, rz = quat_to_rotvec(qw, qx, qy, qz)
     return x0 - r0, x1 - r1, x2 - r2, x3 - r3, x4 - r4, x5 - r5, rx, ry, rz, wx, wy, wz
 
 
-@jit
+@kernel
 def quad_crashed(e0, e1, e2, qx, qy, limit):
     """More than ``limit`` (m) from the reference on an axis, or the thrust axis below the horizon."""
     cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy)
@@ -53,7 +56,7 @@ def quad_crashed(e0, e1, e2, qx, qy, limit):
     return ~ok
 
 
-@jit
+@kernel
 def _planar_observe(B, T, O, i, k, xinv, track, limit):
     e = planar_errors(B[0, i], B[1, i], B[2, i], B[3, i], B[4, i], B[5, i], T[k, 0, i], T[k, 1, i], T[k, 2, i],
                       T[k, 3, i])
@@ -65,7 +68,7 @@ def _planar_observe(B, T, O, i, k, xinv, track, limit):
     return planar_crashed(e[0], e[1], B[2, i], limit) | (B[L.P_STATUS, i] != 0.0)
 
 
-@jit
+@kernel
 def _quad_observe(B, T, O, i, k, xinv, limit):
     e = quad_errors(B[0, i], B[1, i], B[2, i], B[3, i], B[4, i], B[5, i], B[6, i], B[7, i], B[8, i], B[9, i],
                     B[10, i], B[11, i], B[12, i], T[k, 0, i], T[k, 1, i], T[k, 2, i], T[k, 3, i], T[k, 4, i],
@@ -75,7 +78,7 @@ def _quad_observe(B, T, O, i, k, xinv, limit):
     return quad_crashed(e[0], e[1], e[2], B[7, i], B[8, i], limit) | (B[L.Q_STATUS, i] != 0.0)
 
 
-@jit
+@kernel
 def _actions_finite(B, row, n):
     for i in range(B.shape[1]):
         for j in range(n):
@@ -84,7 +87,8 @@ def _actions_finite(B, row, n):
     return True
 
 
-def _planar_step_all_py(B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit):
+@kernel
+def _planar_step_all(B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit):
     if not _actions_finite(B, L.P_ACT, 2):
         return np.nan, True
     for i in _prange(B.shape[1]):
@@ -93,7 +97,8 @@ def _planar_step_all_py(B, G, T, O, C, level, n_sub, att_every, pos_every, metho
     return B[L.P_COST, 0], C[0]
 
 
-def _quad_step_all_py(B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, limit):
+@kernel
+def _quad_step_all(B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, limit):
     if not _actions_finite(B, L.Q_ACT, 4):
         return np.nan, True
     for i in _prange(B.shape[1]):
@@ -102,27 +107,24 @@ def _quad_step_all_py(B, G, T, O, C, level, n_sub, att_every, pos_every, method,
     return B[L.Q_COST, 0], C[0]
 
 
-def _planar_observe_all_py(B, T, O, C, k, xinv, track, limit):
+@kernel
+def _planar_observe_all(B, T, O, C, k, xinv, track, limit):
     for i in _prange(B.shape[1]):
         C[i] = _planar_observe(B, T, O, i, k, xinv, track, limit)
 
 
-def _quad_observe_all_py(B, T, O, C, k, xinv, limit):
+@kernel
+def _quad_observe_all(B, T, O, C, k, xinv, limit):
     for i in _prange(B.shape[1]):
         C[i] = _quad_observe(B, T, O, i, k, xinv, limit)
 
 
-# each batch loop compiled twice: serial for small batches (no thread start-up), parallel for large ones
-_serial = {f.__name__[:-3]: jit(f) for f in (_planar_step_all_py, _quad_step_all_py, _planar_observe_all_py,
-                                            _quad_observe_all_py)}
-_parallel = {f.__name__[:-3]: jit(f, parallel=True) for f in (_planar_step_all_py, _quad_step_all_py,
-                                                             _planar_observe_all_py, _quad_observe_all_py)}
 #: batches at least this large use the parallel kernels
 PARALLEL_MIN = 512
 
 
 def _kernel(name, n):
-    return (_parallel if n >= PARALLEL_MIN else _serial)[name]
+    return _PARALLEL[name] if n >= PARALLEL_MIN else COMPILED[name]
 
 
 def step_all(planar, B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit):
@@ -168,3 +170,9 @@ def observe_all(planar, B, T, O, C, k, xinv, track, limit):
         return
     s = slice(None)
     C[:] = (_planar_observe(B, T, O, s, k, xinv, track, limit) if planar else _quad_observe(B, T, O, s, k, xinv, limit))
+
+
+# compiled twins on top of the engine's (serial for small batches: no thread start-up; parallel for large)
+COMPILED = twins(sys.modules[__name__], base=_engine_kernels.COMPILED)
+_PARALLEL = {name: COMPILED.parallel(name) for name in ("_planar_step_all", "_quad_step_all", "_planar_observe_all",
+                                                        "_quad_observe_all")}
