@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: tour test bench clean
+.PHONY: tour test bench bench-anchors clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,10 @@ test: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/run_all.py
+
+# hoverlab against crazyflow (JAX) and CartPole-v1; installs crazyflow once into benchmarks/.anchors-venv/
+bench-anchors: $(BIN)/.installed
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/bench_anchors.py
 
 clean:
 	rm -rf $(VENV) hoverlab-out
