@@ -14,6 +14,10 @@ from __future__ import annotations
 import os
 import types
 
+# Numba's OpenMP workers spin between parallel regions by default; on a machine shared with other work (or a
+# single env stepping between vector-env calls) the spinning threads steal the cores. Sleep instead.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
 try:  # Numba is optional: without it the NumPy fallback gives the same numbers, only slower
     import numba
 except ImportError:  # pragma: no cover - exercised by HOVERLAB_JIT=0 in the tests instead
