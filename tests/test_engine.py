@@ -208,3 +208,16 @@ def test_batch_refuses_rates_that_do_not_divide():
         VehicleBatch("planar", 1, PlanarQuadrotorParams(), "motors", physics_hz=200.0, control_hz=70.0)
     with pytest.raises(HoverlabError, match="vehicle"):
         VehicleBatch("hexa", 1, PlanarQuadrotorParams())
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_plant_step_of_the_generic_simulators_equals_the_reference(method):
+    from hoverlab.engine._plant import plant_step
+
+    rng = np.random.default_rng(7)
+    for model, x, nu, nw in ((PlanarQuadrotor(_planar_params(rng, 5)), rng.normal(size=(5, 6)) * 0.3, 2, 2),
+                             (Quadrotor(_quad_params(rng, 5)), Quadrotor().from_error_state(rng.normal(size=(5, 12)) * 0.3),
+                              4, 3)):
+        u, w = rng.uniform(0, 0.15, size=(5, nu)), rng.normal(size=(5, nw)) * 0.01
+        ref = model.project(step(method, lambda z: model.f(z, u, w), x, 1e-3, model.velocity_mask))
+        np.testing.assert_allclose(plant_step(model, x, u, w, 1e-3, method), ref, rtol=1e-12, atol=1e-13)

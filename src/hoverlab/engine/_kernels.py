@@ -256,6 +256,26 @@ def planar_feedback_rollout(X, P, K, steps, method, dt):
             _planar_feedback_one(X, P, K, slice(None), int(method), float(dt))
 
 
+# -- one plant step for the generic simulators (FlightLoop, simulate): states in the models' (..., nx) layout --
+@kernel
+def _planar_plant(X, U, W, P, method, dt, out):
+    for i in range(X.shape[0]):
+        r = planar_step(method, X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5], U[i, 0], U[i, 1], W[i, 0], W[i, 1],
+                        P[i, 0], P[i, 1], P[i, 2], P[i, 3], dt)
+        for j in range(6):
+            out[i, j] = r[j]
+
+
+@kernel
+def _quad_plant(X, U, W, P, method, dt, out):
+    for i in range(X.shape[0]):
+        x = (X[i, 0], X[i, 1], X[i, 2], X[i, 3], X[i, 4], X[i, 5], X[i, 6], X[i, 7], X[i, 8], X[i, 9], X[i, 10],
+             X[i, 11], X[i, 12])
+        r = quadrotor_step(method, x, U[i, 0], U[i, 1], U[i, 2], U[i, 3], W[i, 0], W[i, 1], W[i, 2], P[i, 0], P[i, 1],
+                           P[i, 2], P[i, 3], P[i, 4], P[i, 5], P[i, 6], dt)
+        for j in range(13):
+            out[i, j] = r[j]
+
 #: the compiled twins of the engine's functions (physics, integrators, inner loops, kernels), by name
 COMPILED = twins(_physics, _integrate, _inner, sys.modules[__name__])
 _PARALLEL = {name: COMPILED.parallel(name) for name in ("_planar_batch", "_quad_batch")}

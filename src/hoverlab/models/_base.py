@@ -9,6 +9,14 @@ import numpy as np
 from .._validate import as_vector
 
 
+def _stack(parts) -> np.ndarray:
+    """Derivatives as one array ``(..., n)``; entries that do not depend on every input are broadcast."""
+    try:
+        return np.stack(parts, axis=-1)
+    except ValueError:  # e.g. a constant input against a batch of states
+        return np.stack(np.broadcast_arrays(*parts), axis=-1)
+
+
 @dataclass(frozen=True)
 class Signal:
     """Names and SI units of the entries of a state or input vector, in order."""

@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from . import _crazyflie as cf
 from ..engine._physics import planar_rhs
-from ._base import Model, Signal
+from ._base import Model, Signal, _stack
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,7 @@ class PlanarQuadrotor(Model):
         fy, fz = (0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1])
         d = planar_rhs(x[..., 2], x[..., 3], x[..., 4], x[..., 5], u[..., 0], u[..., 1], fy, fz, p.mass, p.inertia,
                        p.arm, p.gravity)
-        return np.stack(np.broadcast_arrays(*d), axis=-1)
+        return _stack(d)
 
     def equilibrium(self):
         h = np.asarray(self.params.hover_rotor_thrust, float)

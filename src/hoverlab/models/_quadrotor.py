@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from . import _crazyflie as cf
 from ..engine._physics import quadrotor_rhs
-from ._base import Model, Signal
+from ._base import Model, Signal, _stack
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ class Quadrotor(Model):
         fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
         d = quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
                           p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
-        return np.stack(np.broadcast_arrays(*d), axis=-1)
+        return _stack(d)
 
     def project(self, x):
         q = x[..., 6:10]

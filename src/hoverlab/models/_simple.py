@@ -8,7 +8,7 @@ import numpy as np
 
 from .._validate import positive
 from ..engine._physics import double_integrator_rhs, pendulum_rhs
-from ._base import Model, Signal
+from ._base import Model, Signal, _stack
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class DoubleIntegrator(Model):
     def f(self, x, u, f_ext=None):
         d = double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
                                   np.asarray(self.params.mass))
-        return np.stack(np.broadcast_arrays(*d), axis=-1)
+        return _stack(d)
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)
@@ -100,7 +100,7 @@ class Pendulum(Model):
         p = self.params
         d = pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass, p.length,
                          p.gravity, p.damping)
-        return np.stack(np.broadcast_arrays(*d), axis=-1)
+        return _stack(d)
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)

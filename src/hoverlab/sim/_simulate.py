@@ -13,6 +13,7 @@ import scipy.integrate
 from .._validate import (DivergenceError, HoverlabError, InputTypeError, ShapeError, WorkLimitError, as_array,
                          as_matrix, as_vector, choice, describe, integer, scalar)
 from ..models import Model
+from ..engine._plant import plant_step
 from ._integrators import Method, step
 from ._stability_region import check_step_stability
 
@@ -165,7 +166,9 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
         w = None if force is None else np.asarray(force(t[k], x), float)
         if w is not None and not np.all(np.isfinite(w)):
             raise DivergenceError(f"f_ext returned a non-finite force {w} at t = {t[k]:.4g} s", t[k], x)
-        x = model.project(step(method, lambda z: model.f(z, u, w), x, dt, model.velocity_mask))
+        x_next = plant_step(model, x, u, w, dt, method)  # the engine's compiled step for the quadrotors
+        x = x_next if x_next is not None else model.project(step(method, lambda z: model.f(z, u, w), x, dt,
+                                                                 model.velocity_mask))
         _check_finite(x, t[k + 1], divergence_bound)
         xs[k + 1] = x
         us[k] = u

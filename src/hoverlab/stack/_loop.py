@@ -8,6 +8,7 @@ import numpy as np
 
 from .._validate import DivergenceError, HoverlabError, choice, positive
 from ..models import Model
+from ..engine._plant import plant_step
 from ..sim import Method, step
 from .._block import Block
 
@@ -172,7 +173,9 @@ class FlightLoop:
             if log is not None:
                 log.record("x", t, bus["x"], plant.state.names, plant.state.units)
             u, w = bus["u"], bus["f_ext"]
-            x = plant.project(step(self.method, lambda z: plant.f(z, u, w), bus["x"], self.dt, plant.velocity_mask))
+            x = plant_step(plant, bus["x"], u, w, self.dt, self.method)  # compiled for the quadrotors
+            if x is None:
+                x = plant.project(step(self.method, lambda z: plant.f(z, u, w), bus["x"], self.dt, plant.velocity_mask))
             if not np.all(np.isfinite(x)) or np.max(np.abs(x)) > self.divergence_bound:
                 raise DivergenceError(f"the closed loop diverged at t = {t + self.dt:.4g} s: state "
                                       f"{np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)} "
