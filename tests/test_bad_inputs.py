@@ -425,7 +425,7 @@ def test_failing_lecture_leaves_no_partial_output(capsys, tmp_path, monkeypatch)
 
     monkeypatch.setattr(lectures, "run_lecture", boom)
     monkeypatch.setenv("HOVERLAB_DEBUG", "")
-    assert main(["tour", "--out", str(tmp_path / "out")]) == 3
+    assert main(["tour", "--workers", "1", "--out", str(tmp_path / "out")]) == 3  # in-process: the patch applies
     assert main(["lecture", "1", "--out", str(tmp_path / "out")]) == 3
     assert list((tmp_path / "out").rglob("*")) == []
     assert "Traceback" not in capsys.readouterr().err

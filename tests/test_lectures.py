@@ -38,7 +38,7 @@ def test_tour_writes_report_with_every_figure(tour_dir, claims):
 def test_lec2_numbers_match_the_seed_print(claims):
     n = claims[2]["numbers"]
     seed = _seed.lec2_rollouts()
-    assert n["matches_seed_code"] == 0.0
+    assert n["matches_seed_code"] < 1e-12  # the engine's compiled step rounds (FMA) differently from NumPy
     assert n["free_fall_z_euler_m"] == pytest.approx(seed["off"][1]) and abs(n["free_fall_z_euler_m"] + 19.6) < 0.05
     assert n["hover_max_abs_state"] < 1e-12
     assert n["imbalance_turns"] > 2.5
@@ -46,7 +46,7 @@ def test_lec2_numbers_match_the_seed_print(claims):
 
 def test_lec3_claims(claims):
     n = claims[3]["numbers"]
-    assert n["matches_seed_code"] == 0.0
+    assert n["matches_seed_code"] < 1e-12  # the engine's compiled step rounds (FMA) differently from NumPy
     assert n["p_center_m"] == pytest.approx(1.075, abs=1e-3)
     assert abs(n["p_final_m"] - 1.075) > 0.5  # the printed final value is not the centre
     verdicts = {c["seed_says"][:20]: c["verdict"] for c in claims[3]["claims"]}
@@ -55,7 +55,7 @@ def test_lec3_claims(claims):
 
 def test_lec4_claims(claims):
     n = claims[4]["numbers"]
-    assert n["matches_seed_code"] == 0.0
+    assert n["matches_seed_code"] < 1e-12  # the engine's compiled step rounds (FMA) differently from NumPy
     assert n["under"]["seed_print_overshoot"] == pytest.approx(0.443, abs=1e-3)
     assert n["under"]["overshoot_exact_pct"] == pytest.approx(n["under"]["formula_overshoot_pct"], rel=1e-3)
     assert n["critical"]["overshoot_exact_pct"] == 0.0

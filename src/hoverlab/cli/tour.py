@@ -21,6 +21,8 @@ HELP = "run all five lecture demos, print the claims table, write an HTML report
 def add_arguments(p):
     p.add_argument("--out", default="hoverlab-out", help="output folder (default %(default)s)")
     p.add_argument("--width", type=int, default=80, help="terminal width of the claims table (default 80)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="lectures run at once in separate processes (default: one per core, at most 2)")
     p.add_argument("--json", action="store_true", help="print the claims table as JSON")
 
 
@@ -31,13 +33,11 @@ def run(args) -> int:
     out = pathlib.Path(args.out)
     stream = sys.stderr if args.json else sys.stdout
     start = time.perf_counter()
-    results = []
     with staged_folder(out) as stage:
-        for number in lectures.LECTURES:
-            t0 = time.perf_counter()
-            print(f"[{number}/5] lecture {number} ...", end="", flush=True, file=stream)
-            results.append(lectures.run_lecture(number, stage))
-            print(f" {time.perf_counter() - t0:.1f} s, {len(results[-1].figures)} figures", flush=True, file=stream)
+        def show(number, seconds, result):
+            print(f"lecture {number}: {seconds:.1f} s, {len(result.figures)} figures", flush=True, file=stream)
+
+        results = lectures.run_lectures(stage, workers=args.workers, progress=show)
         write_html(results, stage)
         doc = {"results": [r.as_dict() for r in results], "report": str(out / "index.html"),
                "seconds": time.perf_counter() - start}

@@ -44,6 +44,46 @@ def run_lecture(number: int, out_dir) -> LectureResult:
     return demo_module(number).main(pathlib.Path(out_dir) / LECTURES[_check(number)])
 
 
+def run_lectures(out_dir, numbers=None, workers: int | None = None, progress=None) -> list[LectureResult]:
+    """Run lectures (default all five) into ``out_dir``, ``workers`` at a time in separate processes (default:
+    one per core, at most 2; 1 runs them here, in order). ``progress(number, seconds, result)`` is called as each
+    finishes. Returns the results in lecture order. The lectures share nothing, so the order they run in does
+    not change their numbers or figures."""
+    import concurrent.futures
+    import multiprocessing
+    import os
+
+    numbers = list(LECTURES) if numbers is None else [_check(n) for n in numbers]
+    workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
+    results = {}
+    if workers <= 1 or len(numbers) == 1:
+        for n in numbers:
+            t0 = time.perf_counter()
+            results[n] = run_lecture(n, out_dir)
+            if progress:
+                progress(n, time.perf_counter() - t0, results[n])
+        return [results[n] for n in numbers]
+    # "spawn": a clean interpreter per worker (no inherited matplotlib or thread state)
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+        started = {pool.submit(_timed_lecture, n, str(out_dir)): n for n in numbers}
+        for fut in concurrent.futures.as_completed(started):
+            n = started[fut]
+            seconds, results[n] = fut.result()
+            if progress:
+                progress(n, seconds, results[n])
+    return [results[n] for n in numbers]
+
+
+def _timed_lecture(number, out_dir):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    t0 = time.perf_counter()
+    result = run_lecture(number, out_dir)
+    return time.perf_counter() - t0, result
+
+
 def run_one(number: int, out: str = "hoverlab-out", as_json: bool = False) -> int:
     result = run_lecture(number, out)
     if as_json:
@@ -58,13 +98,12 @@ def tour(out: str = "hoverlab-out", as_json: bool = False, stream=None) -> int:
     stream = stream or (sys.stderr if as_json else sys.stdout)
     out_dir = pathlib.Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    results = []
     start = time.perf_counter()
-    for number in LECTURES:
-        t0 = time.perf_counter()
-        print(f"[{number}/5] lecture {number} ...", end="", flush=True, file=stream)
-        results.append(run_lecture(number, out_dir))
-        print(f" {time.perf_counter() - t0:.1f} s, {len(results[-1].figures)} figures", flush=True, file=stream)
+
+    def show(number, seconds, result):
+        print(f"lecture {number}: {seconds:.1f} s, {len(result.figures)} figures", flush=True, file=stream)
+
+    results = run_lectures(out_dir, progress=show)
     report = write_html(results, out_dir)
     doc = {"results": [r.as_dict() for r in results], "report": str(report),
            "seconds": time.perf_counter() - start}

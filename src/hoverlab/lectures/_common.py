@@ -64,6 +64,15 @@ class FigurePath(type(pathlib.Path())):
 
     caption: str | None = None
 
+    def __reduce__(self):  # keep the caption across processes (the tour runs lectures in parallel)
+        return _figure_path, (str(self), self.caption)
+
+
+def _figure_path(path, caption):
+    out = FigurePath(path)
+    out.caption = caption
+    return out
+
 
 def save(fig, path, caption: str | None = None) -> pathlib.Path:
     """Save and close ``fig``; the returned path carries ``caption`` (one sentence or two, for the report)."""

@@ -262,8 +262,11 @@ def simulate_linear(model, x0, K, T: float, dt: float, divergence_bound: float =
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(1, len(t)):
             xs[k] = xs[k - 1] @ phi.T
-            if not np.all(np.abs(xs[k]) <= divergence_bound):  # False for NaN too
-                _check_finite(xs[k], t[k], divergence_bound)
+        # one check over the whole run: the first sample beyond the bound (or not finite) is reported
+        inside = np.abs(xs.reshape(len(t), -1)) <= divergence_bound  # False for NaN too
+        if not inside.all():
+            k = int(np.argmin(inside.all(axis=1)))
+            _check_finite(xs[k], t[k], divergence_bound)
         us = -(xs @ K.T)
     return Trajectory(t, xs, us, model.state.names, model.input.names, {"method": "expm", "dt": dt})
 
