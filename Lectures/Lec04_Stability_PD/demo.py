@@ -261,7 +261,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a1.axvline(wcp, color="C3", ls=":", label=f"ω cắt = {wcp:.2f} rad/s")
     a1.set_ylabel("biên độ [dB]")
     a1.legend(fontsize=7)
-    a1.set_title(f"PD kp 9, kd 6: dự trữ pha {pm:.1f}°, dự trữ biên ∞, trễ chịu được {numbers['pd_delay_margin_s'] * 1000:.0f} ms")
+    delay_ms = numbers["pd_delay_margin_s"] * 1000
+    a1.set_title(f"PD kp 9, kd 6: dự trữ pha {pm:.1f}°, dự trữ biên ∞, trễ chịu được {delay_ms:.0f} ms")
     a2.semilogx(w, np.degrees(phase), label="∠L(jω)")
     a2.axhline(-180, color="k", lw=0.8, label="−180°")
     a2.axvline(wcp, color="C3", ls=":", label="ω cắt")
