@@ -228,7 +228,7 @@ def test_load_policy_errors(tmp_path):
 
 def test_rl_cli(capsys, tmp_path):
     assert cli(["rl", "envs", "--json"]) == 0
-    assert len(json.loads(capsys.readouterr().out)) == 4
+    assert len(json.loads(capsys.readouterr().out)) == len(rl.ENV_IDS)
     assert cli(["rl", "certify", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == "recovers LQR"
     assert cli(["train", "--out", str(tmp_path), "--json"]) == 0

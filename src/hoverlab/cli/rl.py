@@ -17,8 +17,13 @@ def add_arguments(rl):
     p = rl_sub.add_parser("envs", help="the registered Gymnasium environments")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(rl_func=_cmd_envs)
-    p = rl_sub.add_parser("certify", help="compare a policy with the exact LQR optimum (cost and local gain)")
+    p = rl_sub.add_parser("certify", help="compare a motor-level policy with the exact LQR optimum (cost and local "
+                                          "gain), planar or 3D")
     p.add_argument("--policy", default="lqr", help="lqr, zero, a hoverlab .npz or an SB3 .zip (default lqr)")
+    p.add_argument("--env", default=None, choices=["hoverlab/PlanarHoverLQ-v0", "hoverlab/QuadHoverLQ-v0",
+                                                   "hoverlab/PlanarHover-v0", "hoverlab/QuadHover-v0"],
+                   help="the problem to judge on (a nonlinear id means its LQ twin); default: from the policy "
+                        "file's spaces, planar for lqr/zero")
     p.add_argument("--cost-tol", type=float, default=0.05, help="cost tolerance for the verdict (default 5 %%)")
     p.add_argument("--gain-tol", type=float, default=0.1, help="gain tolerance for the verdict (default 10 %%)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
@@ -67,14 +72,20 @@ def _cmd_envs(args):
 
 
 def _cmd_certify(args):
-    from ..rl import PlanarHoverLQEnv, certify
+    from ..rl import certify, load_policy, lq_env_for
 
-    env = PlanarHoverLQEnv()
-    cert = certify(_policy(args.policy, env), env, cost_tol=args.cost_tol, gain_tol=args.gain_tol)
+    if pathlib.Path(args.policy).suffix in (".npz", ".zip"):
+        policy = load_policy(args.policy)
+        env = lq_env_for(policy, args.env)
+        policy = load_policy(args.policy, env)  # checks the spaces against the chosen problem
+    else:
+        env = lq_env_for(None, args.env or "hoverlab/PlanarHoverLQ-v0")
+        policy = _policy(args.policy, env)
+    cert = certify(policy, env, cost_tol=args.cost_tol, gain_tol=args.gain_tol)
     if args.json:
         print(dump_json(cert.as_dict()))
     else:
-        print(f"verdict: {cert.verdict} — {cert.explanation}")
+        print(f"{cert.env_id}: {cert.verdict} — {cert.explanation}")
         print(f"cost / optimum: {cert.cost_ratio:.5f} (worst state {cert.worst_cost_ratio:.5f}); optimum "
               f"{cert.optimal_cost:.5f}, sum x0'Px0 {cert.value_function_cost:.5f}")
         print(f"local gain error |K_pi - K| / |K| = {cert.gain_error:.4f}; spectral radius {cert.spectral_radius:.5f}")

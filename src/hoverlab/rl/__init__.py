@@ -8,6 +8,7 @@ Registered ids (``import hoverlab.rl`` registers them; ``gymnasium.make`` finds 
 * ``hoverlab/PlanarTrack-v0`` — planar circle tracking
 * ``hoverlab/QuadHover-v0`` — 3D hover
 * ``hoverlab/PlanarHoverLQ-v0`` — the linear-quadratic hover whose optimum is known exactly
+* ``hoverlab/QuadHoverLQ-v0`` — its 3D twin (12-D error state, four rotors)
 
 ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives the native
 :class:`HoverVectorEnv` for the first three.
@@ -22,6 +23,8 @@ from ._baselines import pid_policy as pid_policy, standard_evaluation_states as 
 from ._certify import Certificate as Certificate, certify as certify, local_gain as local_gain
 from ._envs import PlanarHoverEnv as PlanarHoverEnv, PlanarTrackEnv as PlanarTrackEnv, QuadHoverEnv as QuadHoverEnv
 from ._lq import PlanarHoverLQEnv as PlanarHoverLQEnv, standard_initial_states as standard_initial_states
+from ._lq import QuadHoverLQEnv as QuadHoverLQEnv
+from ._certify import lq_env_for as lq_env_for
 from ._policies import LinearPolicy as LinearPolicy, load_policy as load_policy
 from ._randomization import DomainRandomization as DomainRandomization
 from ._residual import ResidualWrapper as ResidualWrapper
@@ -36,6 +39,7 @@ ENV_IDS = {
     "hoverlab/PlanarTrack-v0": ("hoverlab.rl._envs:PlanarTrackEnv", "planar_track", 800),
     "hoverlab/QuadHover-v0": ("hoverlab.rl._envs:QuadHoverEnv", "quad_hover", 500),
     "hoverlab/PlanarHoverLQ-v0": ("hoverlab.rl._lq:PlanarHoverLQEnv", None, 1000),
+    "hoverlab/QuadHoverLQ-v0": ("hoverlab.rl._lq:QuadHoverLQEnv", None, 1000),
 }
 
 
