@@ -118,6 +118,31 @@ def local_gain(policy, env: PlanarHoverLQEnv, step: float = 1e-3) -> tuple[np.nd
     return -env.action_scale * J / env.x_max, bias * env.action_scale
 
 
+def _episode_costs(env, policy, starts) -> np.ndarray:
+    """Episode cost of ``policy`` from each start on the LQ env: all starts stepped together when the policy
+    takes a batch of observations (same numbers as :func:`evaluate` on ``env``), else one episode at a time."""
+    from ._task import OBS_BOUND
+
+    X = np.array(starts, float)
+    obs = np.clip(X / env.x_max, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+    try:
+        a = np.asarray(policy(obs), float)
+    except Exception:  # a policy for single observations only
+        a = None
+    if a is None or a.shape != (len(X), env.action_space.shape[0]):
+        return np.array(evaluate(env, policy, starts)["costs"])
+    total = np.zeros(len(X))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(env.max_steps):
+            if k:
+                a = np.asarray(policy(obs), float)
+            z = np.concatenate([X, a * env.action_scale], axis=1)
+            total += np.einsum("ni,ij,nj->n", z, env.W, z)
+            X = X @ env.Ad.T + (a * env.action_scale) @ env.Bd.T
+            obs = np.clip(np.nan_to_num(X / env.x_max), -OBS_BOUND, OBS_BOUND).astype(np.float32)
+    return np.where(np.isfinite(total), total, np.inf)
+
+
 def _radius(env, K):
     return float(np.max(np.abs(np.linalg.eigvals(env.Ad - env.Bd @ K))))
 
@@ -159,11 +184,11 @@ def certify(policy, env: PlanarHoverLQEnv | None = None, cost_tol: float = 0.05,
     _check_policy(policy, env, action_level)
     starts = standard_initial_states(env.x_max)
     opt = env.optimum()
-    mine = evaluate(env, policy, starts)
-    best = evaluate(env, env.optimal_action, starts)
+    mine = _episode_costs(env, policy, starts)
+    best = _episode_costs(env, env.optimal_action, starts)
     with np.errstate(over="ignore", invalid="ignore"):
-        per_state = np.array(mine["costs"]) / np.array(best["costs"])
-        ratio = float(np.sum(mine["costs"]) / np.sum(best["costs"]))
+        per_state = mine / best
+        ratio = float(np.sum(mine) / np.sum(best))
     K_pi, bias = local_gain(policy, env)
     gain_error = float(np.linalg.norm(K_pi - opt.K) / np.linalg.norm(opt.K))
     size = float(np.linalg.norm(K_pi) / np.linalg.norm(opt.K))
@@ -183,6 +208,6 @@ def certify(policy, env: PlanarHoverLQEnv | None = None, cost_tol: float = 0.05,
                                       f"{100 * gain_error:.0f} % from K: on the standard LQR problem a correct RL "
                                       "algorithm should come close to K")
     env_id = "hoverlab/QuadHoverLQ-v0" if isinstance(env, QuadHoverLQEnv) else "hoverlab/PlanarHoverLQ-v0"
-    return Certificate(ratio, float(np.max(per_state)), float(np.sum(best["costs"])),
-                       float(sum(opt.cost_to_go(x) for x in starts)), float(np.sum(mine["costs"])), K_pi.tolist(),
+    return Certificate(ratio, float(np.max(per_state)), float(np.sum(best)),
+                       float(sum(opt.cost_to_go(x) for x in starts)), float(np.sum(mine)), K_pi.tolist(),
                        opt.K.tolist(), gain_error, bias.tolist(), rho, verdict, why, env_id, size, align)
