@@ -1,48 +1,104 @@
-"""Wall-clock seconds to a planar hover policy within 5 % of LQR's cost on the standard evaluation states.
+"""Training benchmarks (issue 10): wall-clock seconds to a certified hover policy, median of 3 seeds.
 
-LSPI and ARS, three seeds each, medians; the baseline measured in the same run is ARS (random search),
-so the table's ratio is LSPI's speed-up over it. If Stable-Baselines3 is installed, PPO with default
-settings runs for a fixed budget and its final ratio to LQR is reported too."""
+1. Model-free 3D hover from the zero policy (LSPI with discount annealing, ``hoverlab train --env
+   hoverlab/QuadHover-v0``) to <= 1.05x LQR's cost on the standard evaluation states, certified on
+   ``hoverlab/QuadHoverLQ-v0``. Target: <= 20 s (l2f: 18 s). The planar LSPI runs in the same process as the
+   baseline measured alongside (its ratio is the 3D cost of the extra dimensions).
+2. Residual RL in 3D under domain randomization, wind and mass mismatch: cost vs LQR's on 128 held-out
+   seeded scenarios (paired), and the validation acceptance history (never worse than LQR on it).
+3. With ``--sb3`` (needs the ``rl`` extra): SB3 PPO with the recommended settings on the native batched env,
+   planar for 60 s and 3D for 300 s of wall time (``--sb3-seeds`` seeds), with env steps and the fraction of
+   wall time spent in the env.
+
+Run with ``OPENBLAS_NUM_THREADS=1``; the numbers in the README were measured on the shared 2-core machine
+under load (other engineers' jobs), so read the ratios more than the absolute seconds.
+"""
 
 from __future__ import annotations
 
+import argparse
 import statistics
-import sys
 import time
 
 from hoverlab.rl import certify
-from hoverlab.rl._train import ARSConfig, LSPIConfig, train_ars, train_lspi
+from hoverlab.rl._annealing import AnnealedLSPIConfig, train_annealed_lspi
+from hoverlab.rl._residual import ResidualConfig, compare_with_lqr, train_residual
+from hoverlab.rl._train import LSPIConfig, train_lspi
 
 
-def main(quick: bool = False):
-    seeds = [0] if quick else [0, 1, 2]
-    rows = {}
-    for name, run in (("lspi", lambda s: train_lspi(config=LSPIConfig(seed=s), progress=False)),
-                      ("ars", lambda s: train_ars(config=ARSConfig(seed=s, iterations=60 if quick else 600),
-                                                  progress=False))):
-        times, ratios, steps, verdicts = [], [], [], []
+def _median(rows, i):
+    return statistics.median(r[i] for r in rows)
+
+
+def bench_lspi(seeds):
+    out = {}
+    for name, run in (("3D LSPI + discount annealing", lambda s: train_annealed_lspi(
+                           "quad_hover", AnnealedLSPIConfig(seed=s), progress=False)),
+                      ("planar LSPI (baseline)", lambda s: train_lspi(config=LSPIConfig(seed=s), progress=False))):
+        rows = []
         for s in seeds:
             t0 = time.perf_counter()
-            result = run(s)
+            res = run(s)
             wall = time.perf_counter() - t0
-            times.append(result.seconds_to_target if result.seconds_to_target is not None else float("inf"))
-            ratios.append(result.history[-1][3])
-            steps.append(result.env_steps)
-            verdicts.append(certify(result.policy).verdict)
-            print(f"{name} seed {s}: {wall:6.1f} s total, to target {times[-1]:6.2f} s, cost/LQR {ratios[-1]:.4f}, "
-                  f"{steps[-1]:,} env steps, certificate: {verdicts[-1]}")
-        rows[name] = (statistics.median(times), statistics.median(ratios), statistics.median(steps))
-    print(f"\n{'algorithm':10s} {'s to 5 %':>9s} {'cost/LQR':>9s} {'env steps':>11s}")
-    for name, (t, r, n) in rows.items():
-        print(f"{name:10s} {t:9.2f} {r:9.4f} {n:11,.0f}")
-    if rows["ars"][0] < float("inf"):
-        print(f"LSPI reaches the target {rows['ars'][0] / rows['lspi'][0]:.1f}x faster than ARS (same run)")
-    try:
-        import stable_baselines3  # noqa: F401
-    except ImportError:
-        print("(Stable-Baselines3 not installed: PPO comparison skipped)")
+            cert = certify(res.policy)
+            ok = res.seconds_to_target is not None and cert.verdict == "recovers LQR"
+            rows.append((wall if ok else float("inf"), res.history[-1][3], res.env_steps, cert.verdict))
+            print(f"{name} seed {s}: {wall:6.2f} s wall, cost/LQR {res.history[-1][3]:.4f}, {res.env_steps:,} env "
+                  f"steps, certificate {cert.verdict} (gain error {100 * cert.gain_error:.1f} %)", flush=True)
+        out[name] = rows
+    print(f"\n| run | wall s (median) | cost / LQR | env steps | certificate |\n|---|---|---|---|---|")
+    for name, rows in out.items():
+        print(f"| {name} | {_median(rows, 0):.1f} | {_median(rows, 1):.4f} | {_median(rows, 2):,.0f} | "
+              f"{', '.join(r[3] for r in rows)} |")
+    return out
+
+
+def bench_residual(seeds, iterations):
+    rows = []
+    for s in seeds:
+        res = train_residual("quad_hover", config=ResidualConfig(seed=s, iterations=iterations))
+        cmp = compare_with_lqr(res)
+        worse = sum(1 for _, v, acc in res["history"] if acc and v > res["validation_lqr_cost"])
+        rows.append((cmp["ratio"], cmp["paired_difference"], cmp["paired_se"], cmp["better_fraction"], res["seconds"]))
+        print(f"residual seed {s}: test cost / LQR {cmp['ratio']:.4f} (paired diff {cmp['paired_difference']:+.4f} "
+              f"+- {cmp['paired_se']:.4f} SE, better on {100 * cmp['better_fraction']:.0f} % of 128 scenarios), "
+              f"validation {res['validation_cost'] / res['validation_lqr_cost']:.4f}, accepted-but-worse {worse}, "
+              f"{res['seconds']:.1f} s", flush=True)
+    print(f"\nresidual RL (3D, randomization + wind + 10 % mass mismatch): median test cost / LQR "
+          f"{_median(rows, 0):.4f}, median {_median(rows, 4):.0f} s")
     return rows
 
 
+def bench_sb3(seeds):
+    from hoverlab.rl._sb3 import train_sb3
+
+    print("\n| algo | env | wall budget s | env steps | env time % | best cost / LQR | final cost / LQR | s to 1.2x |")
+    print("|---|---|---|---|---|---|---|---|")
+    for env_id, budget in (("hoverlab/PlanarHover-v0", 60), ("hoverlab/QuadHover-v0", 300)):
+        for s in seeds:
+            _, hist, info = train_sb3("ppo", env_id, timesteps=10_000_000, seed=s, eval_every=25_000,
+                                      max_seconds=budget, progress=False, target=0.2)
+            print(f"| ppo | {env_id} (seed {s}) | {budget} | {info['env_steps']:,} | {100 * info['env_fraction']:.0f} | "
+                  f"{info['best_ratio']:.3f} | {info['ratio_to_baseline']:.3f} | {info['seconds_to_target']} |",
+                  flush=True)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="one seed, fewer residual iterations")
+    p.add_argument("--sb3", action="store_true", help="also SB3 PPO with wall-time budgets (slow)")
+    p.add_argument("--sb3-seeds", type=int, default=1)
+    p.add_argument("--skip-lspi", action="store_true")
+    p.add_argument("--skip-residual", action="store_true")
+    args = p.parse_args(argv)
+    seeds = [0] if args.quick else [0, 1, 2]
+    if not args.skip_lspi:
+        bench_lspi(seeds)
+    if not args.skip_residual:
+        bench_residual(seeds, 10 if args.quick else 20)
+    if args.sb3:
+        bench_sb3(list(range(args.sb3_seeds)))
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main()

@@ -141,8 +141,9 @@ def sb3_vec_env(venv):
 #: recommended settings per algorithm, measured on the 2-core machine (see the rl README's table)
 RECOMMENDED = {
     "ppo": {"n_envs": 16, "kwargs": {"n_steps": 128, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
-                                     "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0,
-                                     "policy_kwargs": {"net_arch": [64, 64]}}},
+                                     "gamma": 0.995, "gae_lambda": 0.95, "ent_coef": 0.0,
+                                     # exploration std exp(-1.5) = 0.22 of the action range, not SB3's 1.0
+                                     "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.5}}},
     "sac": {"n_envs": 8, "kwargs": {"learning_rate": 1e-3, "buffer_size": 200_000, "batch_size": 256,
                                     "learning_starts": 2_000, "train_freq": 1, "gradient_steps": 2, "gamma": 0.99,
                                     "policy_kwargs": {"net_arch": [64, 64]}}},
@@ -163,6 +164,7 @@ def _baseline(env):
 def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action_level: str = "motors",
               timesteps: int = 200_000, seed: int = 0, out_dir=None, eval_every: int = 20_000, n_envs: int | None = None,
               progress: bool = True, target: float | None = None, stream=None, torch_threads: int | None = 1,
+              max_seconds: float | None = None,
               **algo_kwargs):
     """Train an SB3 ``algo`` (``ppo``, ``sac``, ``td3``) on ``n_envs`` native batched vehicles in one process.
 
@@ -171,7 +173,8 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     env s, cost, cost / baseline)`` goes to ``out_dir/progress.csv`` (and TensorBoard when installed);
     ``out_dir/model.zip`` is checkpointed at each evaluation and on Ctrl-C, ``out_dir/curve.png`` plots
     cost / baseline against steps and wall time. Defaults come from :data:`RECOMMENDED`; ``algo_kwargs``
-    override them. ``target``: stop once cost / baseline <= 1 + target. ``torch_threads`` (default 1) caps
+    override them. ``target``: stop once cost / baseline <= 1 + target; ``max_seconds``: stop (after an
+    evaluation) once this much wall time has passed. ``torch_threads`` (default 1) caps
     PyTorch's intra-op threads: on a small shared CPU its default (all cores) made PPO 20x slower here for
     64-unit networks; None leaves it alone. Returns ``(model, history, info)``.
     """
@@ -223,7 +226,8 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
 
         def _on_step(self):
             log.advance(self.num_timesteps)
-            if self.num_timesteps < self.next_eval:
+            late = max_seconds is not None and time.perf_counter() - start > max_seconds
+            if self.num_timesteps < self.next_eval and not late:
                 return True
             self.next_eval = self.num_timesteps + eval_every
 
@@ -234,7 +238,7 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
             ratio = log.row(self.num_timesteps, time.perf_counter() - start, core.env_seconds, res["mean_cost"],
                             res["crash_rate"])
             save()
-            return not (target is not None and ratio <= 1 + target)
+            return not (late or (target is not None and ratio <= 1 + target))
 
     interrupted = False
     try:
