@@ -198,3 +198,30 @@ def test_sb3_adapter_passes_the_vecenv_checks(tmp_path):
     policy = rl.load_policy(tmp_path / "m.zip")
     assert policy.action_level == "motors"
     assert certify(policy).env_id == "hoverlab/QuadHoverLQ-v0"  # chosen from the model's spaces
+
+
+def test_residual_rl_starts_at_lqr_and_never_accepts_a_worse_policy():
+    from hoverlab.rl import ResidualConfig, compare_with_lqr, train_residual
+
+    cfg = ResidualConfig(iterations=2, directions=2, top=1, horizon_s=0.2, validation=4, validation_s=0.3, seed=1)
+    res = train_residual("quad_hover", config=cfg)
+    costs = [c for _, c, accepted in res["history"] if accepted]
+    assert res["history"][0][1] == res["validation_lqr_cost"]  # W = b = 0 is exactly LQR
+    assert all(b <= a for a, b in zip(costs, costs[1:])) and res["validation_cost"] == costs[-1]
+    zero = dict(res, W=np.zeros_like(res["W"]), b=np.zeros_like(res["b"]))
+    same = compare_with_lqr(zero, scenarios=4)
+    assert same["ratio"] == 1.0 and same["paired_difference"] == 0.0  # same seeded scenarios, same costs
+    with pytest.raises(HoverlabError, match="top"):
+        ResidualConfig(directions=2, top=3)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--iterations", "-5"], "--iterations must be a positive integer"),
+    (["--timesteps", "0"], "--timesteps"),
+    (["--target", "-0.1"], "--target"),
+    (["--algo", "lspi", "--action-level", "waypoint"], "motor-level"),
+    (["--env", "hoverlab/QuadHover-v0", "--residual"], "--residual is for --algo ars"),
+])
+def test_train_cli_validates_every_option(argv, message, capsys):
+    assert cli(["train", *argv]) == 2
+    assert message in capsys.readouterr().err

@@ -74,6 +74,10 @@ def _cmd_envs(args):
 def _cmd_certify(args):
     from ..rl import certify, load_policy, lq_env_for
 
+    for flag, value in (("--cost-tol", args.cost_tol), ("--gain-tol", args.gain_tol)):
+        if not np.isfinite(value) or value <= 0:
+            raise HoverlabError(f"{flag} must be a fraction > 0 (0.05 = 5 %), got {value}")
+
     if pathlib.Path(args.policy).suffix in (".npz", ".zip"):
         policy = load_policy(args.policy)
         env = lq_env_for(policy, args.env)

@@ -28,6 +28,10 @@ from ._certify import lq_env_for as lq_env_for
 from ._policies import LinearPolicy as LinearPolicy, load_policy as load_policy
 from ._randomization import DomainRandomization as DomainRandomization
 from ._residual import ResidualWrapper as ResidualWrapper
+from ._residual import ResidualConfig as ResidualConfig, ResidualScenario as ResidualScenario
+from ._residual import compare_with_lqr as compare_with_lqr, train_residual as train_residual
+from ._annealing import AnnealedLSPIConfig as AnnealedLSPIConfig, train_annealed_lspi as train_annealed_lspi
+from ._sb3 import SameStepAutoreset as SameStepAutoreset, sb3_vec_env as sb3_vec_env, train_sb3 as train_sb3
 from ._task import ActionLevel as ActionLevel
 from ._train import ARSConfig as ARSConfig, TrainResult as TrainResult, train_ars as train_ars
 from ._train import train_ppo as train_ppo

@@ -19,10 +19,13 @@ class ResidualWrapper(gym.Wrapper):
 
     ``base`` is ``"lqr"`` (default), ``"pid"`` or a callable ``obs -> action``. A zero agent action
     reproduces the baseline exactly, so a residual policy initialized at zero starts training at the
-    baseline. ``info["base_action"]`` holds the baseline's part of each action.
+    baseline. ``info["base_action"]`` holds the baseline's part of each action. ``scale`` defaults to 0.1:
+    with a full-range residual (``scale=1``) an off-policy learner's exploration alone swamps LQR (SAC with
+    SB3 defaults measured 3.9x LQR's cost after 13 k steps); for a learner that stays at or below LQR, see
+    :func:`train_residual` (acceptance on held-out seeded scenarios).
     """
 
-    def __init__(self, env, base="lqr", scale: float = 1.0):
+    def __init__(self, env, base="lqr", scale: float = 0.1):
         super().__init__(env)
         if callable(base):
             self.base = base
@@ -91,7 +94,8 @@ class ResidualConfig:
     noise: float = 0.02
     scale: float = 0.1  #: residual range as a fraction of the normalized action range
     horizon_s: float = 2.0  #: training rollouts, s
-    validation: int = 64  #: held-out scenarios of the acceptance test (whole episodes)
+    validation: int = 64  #: held-out scenarios of the acceptance test
+    validation_s: float = 5.0  #: length of each validation episode, s (the env's episode)
     seed: int = 0
 
     def __post_init__(self):
@@ -101,7 +105,7 @@ class ResidualConfig:
                 raise HoverlabError(f"{name} must be a positive integer, got {v}")
         if self.top > self.directions:
             raise HoverlabError(f"top must be in 1..directions ({self.directions}), got {self.top}")
-        for name in ("step_size", "noise", "scale", "horizon_s"):
+        for name in ("step_size", "noise", "scale", "horizon_s", "validation_s"):
             positive(name, getattr(self, name))
 
 
@@ -137,7 +141,7 @@ def train_residual(kind: str = "quad_hover", scenario: ResidualScenario | None =
     if kind == "planar_hover":
         kw["wind"] = kw["wind"][:2]
     train = HoverVectorEnv(2 * cfg.directions, kind, episode_seconds=cfg.horizon_s, **kw)
-    valid = HoverVectorEnv(cfg.validation, kind, **kw)
+    valid = HoverVectorEnv(cfg.validation, kind, episode_seconds=cfg.validation_s, **kw)
     na, ns = train.single_action_space.shape[0], train.single_observation_space.shape[0]
     rng = np.random.default_rng(cfg.seed)
     val_seed = int(rng.integers(2**31))

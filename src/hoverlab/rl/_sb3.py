@@ -140,10 +140,11 @@ def sb3_vec_env(venv):
 
 #: recommended settings per algorithm, measured on the 2-core machine (see the rl README's table)
 RECOMMENDED = {
-    "ppo": {"n_envs": 16, "kwargs": {"n_steps": 128, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
-                                     "gamma": 0.995, "gae_lambda": 0.95, "ent_coef": 0.0,
-                                     # exploration std exp(-1.5) = 0.22 of the action range, not SB3's 1.0
-                                     "policy_kwargs": {"net_arch": [64, 64], "log_std_init": -1.5}}},
+    # SB3's PPO defaults but 8 x 256-step rollouts (2048 samples, 320 minibatch steps per update): 1.07x LQR
+    # at 200 k steps on the planar hover; n_steps=2048 (the default) gives only ~13 updates in 200 k steps
+    "ppo": {"n_envs": 8, "kwargs": {"n_steps": 256, "batch_size": 64, "n_epochs": 10, "learning_rate": 3e-4,
+                                    "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0,
+                                    "policy_kwargs": {"net_arch": [64, 64]}}},
     "sac": {"n_envs": 8, "kwargs": {"learning_rate": 1e-3, "buffer_size": 200_000, "batch_size": 256,
                                     "learning_starts": 2_000, "train_freq": 1, "gradient_steps": 2, "gamma": 0.99,
                                     "policy_kwargs": {"net_arch": [64, 64]}}},
