@@ -177,7 +177,10 @@ def test_same_step_autoreset_matches_the_native_next_step_env():
 
 def test_sb3_adapter_passes_the_vecenv_checks(tmp_path):
     sb3 = pytest.importorskip("stable_baselines3", reason="Stable-Baselines3 is the optional 'rl' extra")
+    import torch
     from stable_baselines3.common.vec_env import VecCheckNan, VecMonitor
+
+    torch.set_num_threads(1)
 
     from hoverlab.rl._sb3 import sb3_vec_env
 
@@ -225,3 +228,20 @@ def test_residual_rl_starts_at_lqr_and_never_accepts_a_worse_policy():
 def test_train_cli_validates_every_option(argv, message, capsys):
     assert cli(["train", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_train_sb3_writes_progress_curve_and_a_certifiable_checkpoint(tmp_path):
+    pytest.importorskip("stable_baselines3", reason="Stable-Baselines3 is the optional 'rl' extra")
+    from hoverlab.rl import train_sb3
+
+    model, history, info = train_sb3("ppo", "hoverlab/PlanarHover-v0", timesteps=64, eval_every=10**9, n_envs=8,
+                                     n_steps=4, batch_size=32, n_epochs=1, out_dir=tmp_path, progress=False,
+                                     eval_starts=standard_initial_states()[:1])
+    assert [h[0] for h in history] == [8, 64] and info["env_steps"] == 64 and 0 < info["env_fraction"] < 1
+    assert (tmp_path / "progress.csv").read_text().splitlines()[0].startswith("env_steps,wall_s,env_s")
+    assert (tmp_path / "curve.png").stat().st_size > 1000
+    policy = rl.load_policy(tmp_path / "model.zip")
+    assert policy.action_level == "motors" and policy.env_id == "hoverlab/PlanarHover-v0"
+    assert certify(policy).env_id == "hoverlab/PlanarHoverLQ-v0"
+    with pytest.raises(HoverlabError, match="algo must be"):
+        train_sb3("a2c")

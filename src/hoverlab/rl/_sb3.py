@@ -165,7 +165,7 @@ def _baseline(env):
 def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action_level: str = "motors",
               timesteps: int = 200_000, seed: int = 0, out_dir=None, eval_every: int = 20_000, n_envs: int | None = None,
               progress: bool = True, target: float | None = None, stream=None, torch_threads: int | None = 1,
-              max_seconds: float | None = None,
+              max_seconds: float | None = None, eval_starts=None,
               **algo_kwargs):
     """Train an SB3 ``algo`` (``ppo``, ``sac``, ``td3``) on ``n_envs`` native batched vehicles in one process.
 
@@ -175,7 +175,7 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     ``out_dir/model.zip`` is checkpointed at each evaluation and on Ctrl-C, ``out_dir/curve.png`` plots
     cost / baseline against steps and wall time. Defaults come from :data:`RECOMMENDED`; ``algo_kwargs``
     override them. ``target``: stop once cost / baseline <= 1 + target; ``max_seconds``: stop (after an
-    evaluation) once this much wall time has passed. ``torch_threads`` (default 1) caps
+    evaluation) once this much wall time has passed; ``eval_starts`` replaces the standard evaluation states. ``torch_threads`` (default 1) caps
     PyTorch's intra-op threads: on a small shared CPU its default (all cores) made PPO 20x slower here for
     64-unit networks; None leaves it alone. Returns ``(model, history, info)``.
     """
@@ -206,9 +206,12 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     env = VecMonitor(sb3_vec_env(venv))
     env.seed(seed)
     eval_env = gym.make(env_id, action_level=action_level).unwrapped
-    starts = standard_evaluation_states(eval_env)
+    starts = standard_evaluation_states(eval_env) if eval_starts is None else np.asarray(eval_starts, float)
     base_policy, base_name = _baseline(eval_env)
     base_cost = evaluate(eval_env, base_policy, starts)["mean_cost"]
+    if not base_cost > 0:
+        raise HoverlabError(f"eval_starts give the {base_name} baseline a cost of {base_cost}: cost / baseline is "
+                            "undefined; start away from hover")
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
     model = cls("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **kwargs)
     model.hoverlab_meta = {"action_level": action_level, "env_id": env_id, "algo": algo}
