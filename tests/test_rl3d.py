@@ -243,5 +243,8 @@ def test_train_sb3_writes_progress_curve_and_a_certifiable_checkpoint(tmp_path):
     policy = rl.load_policy(tmp_path / "model.zip")
     assert policy.action_level == "motors" and policy.env_id == "hoverlab/PlanarHover-v0"
     assert certify(policy).env_id == "hoverlab/PlanarHoverLQ-v0"
+    _, again, _ = train_sb3("ppo", "hoverlab/PlanarHover-v0", timesteps=64, eval_every=10**9, n_envs=8, n_steps=4,
+                            batch_size=32, n_epochs=1, progress=False, eval_starts=standard_initial_states()[:1])
+    assert [h[3] for h in again] == [h[3] for h in history]  # --seed reproducible
     with pytest.raises(HoverlabError, match="algo must be"):
         train_sb3("a2c")
