@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 
 from hoverlab.rl import certify
@@ -46,7 +47,7 @@ def bench_lspi(seeds):
             print(f"{name} seed {s}: {wall:6.2f} s wall, cost/LQR {res.history[-1][3]:.4f}, {res.env_steps:,} env "
                   f"steps, certificate {cert.verdict} (gain error {100 * cert.gain_error:.1f} %)", flush=True)
         out[name] = rows
-    print(f"\n| run | wall s (median) | cost / LQR | env steps | certificate |\n|---|---|---|---|---|")
+    print("\n| run | wall s (median) | cost / LQR | env steps | certificate |\n|---|---|---|---|---|")
     for name, rows in out.items():
         print(f"| {name} | {_median(rows, 0):.1f} | {_median(rows, 1):.4f} | {_median(rows, 2):,.0f} | "
               f"{', '.join(r[3] for r in rows)} |")
@@ -83,14 +84,16 @@ def bench_sb3(seeds):
                   flush=True)
 
 
-def main(argv=None):
+def main(quick: bool = False, argv=()):
+    """``run_all.py`` calls ``main(quick=...)``; the command line passes its arguments as ``argv``."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="one seed, fewer residual iterations")
     p.add_argument("--sb3", action="store_true", help="also SB3 PPO with wall-time budgets (slow)")
     p.add_argument("--sb3-seeds", type=int, default=1)
     p.add_argument("--skip-lspi", action="store_true")
     p.add_argument("--skip-residual", action="store_true")
-    args = p.parse_args(argv)
+    args = p.parse_args(list(argv))
+    args.quick = args.quick or quick
     seeds = [0] if args.quick else [0, 1, 2]
     if not args.skip_lspi:
         bench_lspi(seeds)
@@ -101,4 +104,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    main(argv=sys.argv[1:])

@@ -175,9 +175,9 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     ``out_dir/model.zip`` is checkpointed at each evaluation and on Ctrl-C, ``out_dir/curve.png`` plots
     cost / baseline against steps and wall time. Defaults come from :data:`RECOMMENDED`; ``algo_kwargs``
     override them. ``target``: stop once cost / baseline <= 1 + target; ``max_seconds``: stop (after an
-    evaluation) once this much wall time has passed; ``eval_starts`` replaces the standard evaluation states. ``torch_threads`` (default 1) caps
-    PyTorch's intra-op threads: on a small shared CPU its default (all cores) made PPO 20x slower here for
-    64-unit networks; None leaves it alone. Returns ``(model, history, info)``.
+    evaluation) once this much wall time has passed; ``eval_starts`` replaces the standard evaluation states.
+    ``torch_threads`` (default 1) caps PyTorch's intra-op threads: on a small shared CPU its default (all
+    cores) made PPO 20x slower here for 64-unit networks; None leaves it alone. Returns ``(model, history, info)``.
     """
     try:
         import stable_baselines3 as sb3

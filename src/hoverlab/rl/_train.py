@@ -181,52 +181,21 @@ def train_ars(kind: str = "planar_hover", action_level: str = "motors", config: 
 
 def train_ppo(kind: str = "planar_hover", timesteps: int = 300_000, out_dir=None, seed: int = 0,
               eval_every: int = 20_000, progress: bool = True, stream=None):
-    """Stable-Baselines3 PPO with default settings (optional extra), evaluated against LQR on the standard
-    states every ``eval_every`` steps, checkpointed to ``out_dir/ppo.zip``; Ctrl-C saves what it has."""
-    try:
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.callbacks import BaseCallback
-    except ImportError:
-        raise HoverlabError("PPO needs Stable-Baselines3: pip install 'hoverlab[rl]' torch==2.13.0") from None
-    import gymnasium as gym
+    """Stable-Baselines3 PPO (optional extra) on the native batched env with the recommended settings: a thin
+    wrapper over :func:`hoverlab.rl.train_sb3` kept for its return value ``(model, path to ppo.zip, history of
+    (env steps, seconds, eval cost, cost / LQR))``."""
+    from ._sb3 import train_sb3
 
-    from ._baselines import lqr_policy
-
-    stream = stream or sys.stderr
-    env_id = {"planar_hover": "hoverlab/PlanarHover-v0", "quad_hover": "hoverlab/QuadHover-v0"}[kind]
-    eval_env = make_eval_env(kind, "motors")
-    starts = standard_evaluation_states(eval_env)
-    lqr_cost = evaluate(eval_env, lqr_policy(eval_env), starts)["mean_cost"]
-    path = pathlib.Path(out_dir) / "ppo.zip" if out_dir else None
-    if path:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    history = []
-
-    class EvalAgainstLQR(BaseCallback):
-        def _on_step(self):
-            if self.num_timesteps % eval_every < self.training_env.num_envs:
-                policy = lambda obs: self.model.predict(np.asarray(obs, np.float32), deterministic=True)[0]  # noqa: E731
-                cost = evaluate(eval_env, policy, starts)["mean_cost"]
-                history.append((self.num_timesteps, time.perf_counter() - start, cost, cost / lqr_cost))
-                if progress:
-                    print(f"\rPPO {self.num_timesteps:8d}/{timesteps}  eval cost {cost:.4f}  LQR {lqr_cost:.4f}  "
-                          f"({100 * (cost / lqr_cost - 1):+.1f} %)  {history[-1][1]:6.1f} s", end="", file=stream,
-                          flush=True)
-                if path:
-                    self.model.save(str(path))
-            return True
-
-    model = PPO("MlpPolicy", gym.make(env_id), seed=seed, device="cpu", verbose=0)
-    try:
-        model.learn(total_timesteps=timesteps, callback=EvalAgainstLQR())
-    except KeyboardInterrupt:
-        pass
-    if path:
+    env_id = {"planar_hover": "hoverlab/PlanarHover-v0", "quad_hover": "hoverlab/QuadHover-v0"}.get(kind)
+    if env_id is None:
+        raise HoverlabError(f"kind must be 'planar_hover' or 'quad_hover', got {kind!r}")
+    model, history, info = train_sb3("ppo", env_id, timesteps=timesteps, seed=seed, out_dir=out_dir,
+                                     eval_every=eval_every, progress=progress, stream=stream)
+    path = None
+    if out_dir:
+        path = pathlib.Path(out_dir) / "ppo.zip"
         model.save(str(path))
-    if progress:
-        print(file=stream)
-    return model, path, history
+    return model, path, [(h[0], h[1], h[3], h[4]) for h in history]
 
 
 @dataclass
