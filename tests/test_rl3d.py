@@ -248,3 +248,25 @@ def test_train_sb3_writes_progress_curve_and_a_certifiable_checkpoint(tmp_path):
     assert [h[3] for h in again] == [h[3] for h in history]  # --seed reproducible
     with pytest.raises(HoverlabError, match="algo must be"):
         train_sb3("a2c")
+
+
+def test_discount_annealing_schedule_checkpoints_and_ctrl_c(tmp_path):
+    from hoverlab.rl import train_annealed_lspi
+
+    cfg = AnnealedLSPIConfig(iterations=3, envs=32, horizon_s=0.2, probe_s=0.3, seed=0)
+    res = train_annealed_lspi("planar_hover", cfg, out_dir=tmp_path, progress=False)
+    gammas = [h[4] for h in res.history]
+    assert gammas[0] == cfg.gamma0 and all(b >= a for a, b in zip(gammas, gammas[1:])) and gammas[-1] > gammas[0]
+    assert np.isfinite(res.history[-1][3])  # the last iteration is evaluated against LQR
+    rows = (tmp_path / "progress.csv").read_text().splitlines()
+    assert rows[0].startswith("iteration,wall_s,gamma,growth_rate") and len(rows) == 4
+    assert rl.load_policy(tmp_path / "policy.npz").action_level == "motors"
+
+    def interrupt(row):
+        if row[0] == 2:
+            raise KeyboardInterrupt
+
+    stopped = train_annealed_lspi("planar_hover", cfg, out_dir=tmp_path / "stop", progress=False, callback=interrupt)
+    assert stopped.interrupted and len(stopped.history) == 2 and (tmp_path / "stop" / "policy.npz").exists()
+    again = train_annealed_lspi("planar_hover", cfg, progress=False)
+    np.testing.assert_array_equal(again.policy.W, res.policy.W)  # seeded: reproducible

@@ -19,6 +19,7 @@ growth rate ``rho_hat`` (the slope of ``log |obs|``) — and sets ``gamma <- min
 
 from __future__ import annotations
 
+import csv
 import pathlib
 import sys
 import time
@@ -156,7 +157,9 @@ def train_annealed_lspi(kind: str = "quad_hover", config: AnnealedLSPIConfig | N
     Returns a :class:`TrainResult` whose ``policy`` is linear (``a = W obs + b``); ``history`` rows are
     ``(iteration, seconds, eval cost or nan, cost / LQR or nan, gamma)`` — the (slow) evaluation on the
     standard states runs once at the start (LQR's cost) and when the iteration converges at ``gamma = 1``.
-    ``callback(row)`` is called after every iteration; Ctrl-C keeps (and saves) the last policy.
+    ``callback(row)`` is called after every iteration; with ``out_dir`` each iteration checkpoints
+    ``policy.npz`` and appends to ``progress.csv`` (discount, measured growth rate, accepted or not); Ctrl-C
+    keeps (and saves) the last policy.
     """
     cfg = config or AnnealedLSPIConfig()
     stream = stream or sys.stderr
@@ -182,6 +185,13 @@ def train_annealed_lspi(kind: str = "quad_hover", config: AnnealedLSPIConfig | N
             result.path = out / "policy.npz"
             result.policy.save(result.path, residual=False, kind=kind, algo="lspi-annealed")
 
+    log = None
+    if out:
+        log = open(out / "progress.csv", "w", newline="")
+        writer = csv.writer(log)
+        writer.writerow(["iteration", "wall_s", "gamma", "growth_rate", "change", "accepted", "eval_cost",
+                         "ratio_to_lqr"])
+
     gamma = gamma_safe = cfg.gamma0
     batches = []
     seed_base = int(rng.integers(2**31))
@@ -191,6 +201,7 @@ def train_annealed_lspi(kind: str = "quad_hover", config: AnnealedLSPIConfig | N
             batches = (batches + [_collect(collect_env, W, b, cfg.exploration, rng, seed_base + it)])[-cfg.reuse:]
             result.env_steps += cfg.envs * collect_env.max_steps
             data = [np.concatenate(v) for v in zip(*batches)]
+            gamma_used = gamma
             greedy = _lstdq_greedy(data, W, b, gamma, cfg.ridge)
             change, rho = float("inf"), float("inf")
             if greedy is not None:
@@ -211,15 +222,16 @@ def train_annealed_lspi(kind: str = "quad_hover", config: AnnealedLSPIConfig | N
             if converged or it == cfg.iterations:
                 cost = evaluate(eval_env, result.policy, starts)["mean_cost"]
                 ratio = cost / lqr_cost
-            row = (it, time.perf_counter() - start, cost, ratio, gamma)
+            row = (it, time.perf_counter() - start, cost, ratio, gamma_used)
             result.history.append(row)
             save()
+            if log:
+                writer.writerow([it, row[1], gamma_used, rho, change, accepted, cost, ratio])
+                log.flush()
             if callback:
                 callback(row)
-            if progress == "debug":
-                print(row, change, rho, accepted, file=stream)
-            elif progress:
-                print(f"\rLSPI-DA it {it:3d}  gamma {gamma:.4f}  growth {rho:.4f}/step  change {change:.3g}  "
+            if progress:
+                print(f"\rLSPI-DA it {it:3d}  gamma {gamma_used:.4f}  growth {rho:.4f}/step  change {change:.3g}  "
                       f"{row[1]:5.2f} s", end="", file=stream, flush=True)
             if converged:
                 if cfg.target is None or ratio <= 1 + cfg.target:
@@ -235,6 +247,9 @@ def train_annealed_lspi(kind: str = "quad_hover", config: AnnealedLSPIConfig | N
     except KeyboardInterrupt:
         result.interrupted = True
         save()
+    finally:
+        if log:
+            log.close()
     if progress:
         print(file=stream)
     return result
