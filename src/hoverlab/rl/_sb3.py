@@ -165,7 +165,7 @@ def _baseline(env):
 def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action_level: str = "motors",
               timesteps: int = 200_000, seed: int = 0, out_dir=None, eval_every: int = 20_000, n_envs: int | None = None,
               progress: bool = True, target: float | None = None, stream=None, torch_threads: int | None = 1,
-              max_seconds: float | None = None, eval_starts=None,
+              max_seconds: float | None = None, eval_starts=None, normalize_reward: bool = False,
               **algo_kwargs):
     """Train an SB3 ``algo`` (``ppo``, ``sac``, ``td3``) on ``n_envs`` native batched vehicles in one process.
 
@@ -176,13 +176,15 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     cost / baseline against steps and wall time. Defaults come from :data:`RECOMMENDED`; ``algo_kwargs``
     override them. ``target``: stop once cost / baseline <= 1 + target; ``max_seconds``: stop (after an
     evaluation) once this much wall time has passed; ``eval_starts`` replaces the standard evaluation states.
-    ``torch_threads`` (default 1) caps PyTorch's intra-op threads: on a small shared CPU its default (all
-    cores) made PPO 20x slower here for 64-unit networks; None leaves it alone. Returns ``(model, history, info)``.
+    ``normalize_reward`` wraps the training env in SB3's ``VecNormalize(norm_obs=False)`` (the observations
+    are already scaled by Bryson's maxima; it was worse here). ``torch_threads`` (default 1) caps PyTorch's
+    intra-op threads: on a small shared CPU its default (all cores) made PPO 20x slower here for 64-unit
+    networks; None leaves it alone. Returns ``(model, history, info)``.
     """
     try:
         import stable_baselines3 as sb3
         from stable_baselines3.common.callbacks import BaseCallback
-        from stable_baselines3.common.vec_env import VecMonitor
+        from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
     except ImportError:
         raise HoverlabError(f"--algo {algo} needs Stable-Baselines3: pip install 'hoverlab[rl]' torch==2.13.0") from None
     import gymnasium as gym
@@ -203,7 +205,8 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     n_envs = int(n_envs or rec["n_envs"])
     kwargs = {**rec["kwargs"], **algo_kwargs}
     venv = HoverVectorEnv(n_envs, _TASK_OF[env_id], action_level=action_level)
-    env = VecMonitor(sb3_vec_env(venv))
+    monitored = VecMonitor(sb3_vec_env(venv))
+    env = VecNormalize(monitored, norm_obs=False, norm_reward=True) if normalize_reward else monitored
     env.seed(seed)
     eval_env = gym.make(env_id, action_level=action_level).unwrapped
     starts = standard_evaluation_states(eval_env) if eval_starts is None else np.asarray(eval_starts, float)
@@ -217,7 +220,7 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
     model.hoverlab_meta = {"action_level": action_level, "env_id": env_id, "algo": algo}
     log = TrainingLog(out_dir, base_name, base_cost, total=timesteps, progress=progress, stream=stream)
     start = time.perf_counter()
-    core = env.venv.core
+    core = monitored.venv.core
 
     def save():
         if log.out:
