@@ -171,7 +171,7 @@ def train_sb3(algo: str = "ppo", env_id: str = "hoverlab/PlanarHover-v0", action
 
     Every ``eval_every`` env steps the deterministic policy is evaluated on the standard states against the
     level's baseline (LQR at the motor level, the PID cascade above it) and the row ``(env steps, wall s,
-    env s, cost, cost / baseline)`` goes to ``out_dir/progress.csv`` (and TensorBoard when installed);
+    env s, cost, cost / baseline, crash rate)`` goes to ``out_dir/progress.csv`` (and TensorBoard when installed);
     ``out_dir/model.zip`` is checkpointed at each evaluation and on Ctrl-C, ``out_dir/curve.png`` plots
     cost / baseline against steps and wall time. Defaults come from :data:`RECOMMENDED`; ``algo_kwargs``
     override them. ``target``: stop once cost / baseline <= 1 + target; ``max_seconds``: stop (after an
