@@ -20,7 +20,8 @@ SPECS = {
     "hoverlab/QuadHoverAttitude-v0": ("quad_hover", "attitude", 5.0),
     "hoverlab/QuadHoverWaypoint-v0": ("quad_hover", "waypoint", 5.0),
 }
-_LQ = {"hoverlab/PlanarHoverLQ-v0": ("hoverlab.rl._lq:PlanarHoverLQEnv", 1000)}
+_LQ = {"hoverlab/PlanarHoverLQ-v0": ("hoverlab.rl._lq:PlanarHoverLQEnv", 1000),
+       "hoverlab/QuadHoverLQ-v0": ("hoverlab.rl._lq:QuadHoverLQEnv", 1000)}
 
 
 def env_id(task: str, level: str) -> str:

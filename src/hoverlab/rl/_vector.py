@@ -27,7 +27,8 @@ class HoverVectorEnv(VectorEnv):
     Gymnasium's default ``NEXT_STEP`` mode: the step after an episode ends returns that sub-environment's first
     observation of the next episode, with reward 0 and both flags False, ignoring its action. ``infos`` holds
     ``cost`` (per sub-environment) on every step. ``reset(options=...)`` may declare the episode's vehicles
-    instead of drawing them: ``{"vehicles": {"mass": (N,), ...scale factors}, "wind": (N, 2|3) N, "x0": (N, nx)}``.
+    instead of drawing them: ``{"vehicles": {"mass": (N,), ...scale factors}, "wind": (N, 2|3) N, "x0": (N, nx)}``;
+    ``reset(options={"reset_mask": mask})`` restarts only the masked sub-environments (Gymnasium's partial reset).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -71,10 +72,12 @@ class HoverVectorEnv(VectorEnv):
         if seed is not None:
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
         options = dict(options or {})
-        unknown = set(options) - {"x0", "vehicles", "wind"}
+        unknown = set(options) - {"x0", "vehicles", "wind", "reset_mask"}
         if unknown:
-            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['vehicles', 'wind', 'x0']")
+            raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['reset_mask', 'vehicles', 'wind', 'x0']")
         rng, task = self.np_random, self.task
+        if "reset_mask" in options:
+            return self._reset_some(options)
         if "vehicles" in options or "wind" in options:
             self._declare_vehicles(options.get("vehicles", {}), options.get("wind"))
         elif task.randomization is not None:
@@ -92,6 +95,28 @@ class HoverVectorEnv(VectorEnv):
         self.prev_action = np.zeros((self.num_envs, task.action_dim))
         self.needs_reset = np.zeros(self.num_envs, dtype=bool)
         task.refresh(0.0)
+        return task.observation(rng), {}
+
+    def _reset_some(self, options):
+        """Gymnasium's partial reset: only the sub-environments in ``reset_mask`` start a new episode."""
+        if self.steps is None:
+            raise gym.error.ResetNeeded("reset() every sub-environment once before a partial reset")
+        if set(options) != {"reset_mask"}:
+            raise ValueError("reset_mask cannot be combined with other reset options")
+        mask = np.asarray(options["reset_mask"])
+        if mask.dtype != bool or mask.shape != (self.num_envs,):
+            raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},), got "
+                             f"{mask.dtype} {mask.shape}")
+        idx = np.flatnonzero(mask)
+        rng, task = self.np_random, self.task
+        if idx.size:
+            if task.randomization is not None:
+                task.sample_vehicles(rng, idx)
+            task.start(task.lift(task.initial_states(rng, idx.size)), idx)
+            self.steps[idx] = 0
+            self.prev_action[idx] = 0.0
+            self.needs_reset[idx] = False
+        task.refresh(0.0 if task.reference is None else self.steps * task.dt)
         return task.observation(rng), {}
 
     def _declare_vehicles(self, vehicles, wind):
