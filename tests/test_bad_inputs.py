@@ -589,7 +589,7 @@ RL_CASES = [
     C("certify-policy-1e200", _certify_huge, "policy", (HoverlabError, DivergenceError)),
 ]
 
-PENDING_CLI = [
+RL_CLI_CASES = [
     # cli/train.py: "argument --iterations: must be a whole number >= 1, got '-5'" (today: exit 0)
     (["train", "--iterations", "-5"], "--iterations", "--iterations"),
     # cli/rl.py: "--env must be one of hoverlab/PlanarHover-v0, ... got 'typo'" (today: internal error, exit 3)
@@ -600,10 +600,8 @@ PENDING_CLI = [
     (["rl", "certify", "--gain-tol", "-1"], "--gain-tol", "--gain-tol"),
 ]
 
-_REASON = "the RL commands' validation lands with the RL-in-3D work (issue 10)"
 
 
-@pytest.mark.skip(reason="certify's validation lands with the RL-in-3D work (issue 10)")
 @pytest.mark.parametrize("fn,exc,needle", RL_CASES)
 def test_rl_bad_input(fn, exc, needle):
     test_bad_input_is_refused_and_named(fn, exc, needle)
@@ -614,9 +612,8 @@ def test_engine_bad_input(fn, exc, needle):
     test_bad_input_is_refused_and_named(fn, exc, needle)
 
 
-@pytest.mark.skip(reason=_REASON)
-@pytest.mark.parametrize("argv,option,needle", PENDING_CLI, ids=[" ".join(c[0]) for c in PENDING_CLI])
-def test_pending_cli_bad_input(capsys, tmp_path, monkeypatch, argv, option, needle):
+@pytest.mark.parametrize("argv,option,needle", RL_CLI_CASES, ids=[" ".join(c[0]) for c in RL_CLI_CASES])
+def test_rl_cli_bad_input(capsys, tmp_path, monkeypatch, argv, option, needle):
     test_cli_bad_input_exits_2_with_a_named_option(capsys, tmp_path, monkeypatch, argv, option, needle)
 
 

@@ -29,8 +29,9 @@ def add_arguments(rl):
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(rl_func=_cmd_certify)
     p = rl_sub.add_parser("evaluate", help="mean cost of a policy on the standard evaluation states")
-    p.add_argument("--env", default="hoverlab/PlanarHover-v0")
-    p.add_argument("--action-level", default=None, choices=["motors", "attitude", "waypoint"])
+    p.add_argument("--env", default="hoverlab/PlanarHover-v0", help="a registered hoverlab id (hoverlab rl envs)")
+    p.add_argument("--action-level", default=None, choices=["motors", "attitude", "waypoint"],
+                   help="evaluate the same task at this level (its own registered id)")
     p.add_argument("--policy", default="lqr", help="lqr, pid, zero, or a .npz/.zip file")
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.set_defaults(rl_func=_cmd_evaluate)
@@ -76,7 +77,7 @@ def _cmd_certify(args):
 
     for flag, value in (("--cost-tol", args.cost_tol), ("--gain-tol", args.gain_tol)):
         if not np.isfinite(value) or value <= 0:
-            raise HoverlabError(f"{flag} must be a fraction > 0 (0.05 = 5 %), got {value}")
+            raise HoverlabError(f"{flag} must be a fraction > 0 (0.05 = 5 %), got {value}", option=flag)
 
     if pathlib.Path(args.policy).suffix in (".npz", ".zip"):
         policy = load_policy(args.policy)
@@ -101,8 +102,13 @@ def _cmd_evaluate(args):
 
     from ..rl import evaluate, lqr_policy, standard_evaluation_states
 
-    kwargs = {"action_level": args.action_level} if args.action_level else {}
-    env = gym.make(args.env, **kwargs)
+    from .._registry import SPECS, env_id
+
+    if args.env not in SPECS:
+        raise HoverlabError(f"--env must be one of {', '.join(SPECS)}, got {args.env!r}", option="--env")
+    if args.action_level:  # the id of the same task at that level (each id has its own episode length)
+        args.env = env_id(SPECS[args.env][0], args.action_level)
+    env = gym.make(args.env)
     policy = _policy(args.policy, env.unwrapped)
     starts = standard_evaluation_states(env.unwrapped)
     res = evaluate(env, policy, starts)

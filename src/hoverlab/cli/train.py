@@ -39,18 +39,18 @@ def add_arguments(p):
 
 def _check(args):
     if args.iterations is not None and args.iterations < 1:
-        raise HoverlabError(f"--iterations must be a positive integer, got {args.iterations}")
+        raise HoverlabError(f"--iterations must be a positive integer, got {args.iterations}", option="--iterations")
     if args.timesteps < 1:
-        raise HoverlabError(f"--timesteps must be a positive integer (env steps), got {args.timesteps}")
+        raise HoverlabError(f"--timesteps must be a positive integer (env steps), got {args.timesteps}", option="--timesteps")
     if args.n_envs is not None and args.n_envs < 1:
-        raise HoverlabError(f"--n-envs must be a positive integer, got {args.n_envs}")
+        raise HoverlabError(f"--n-envs must be a positive integer, got {args.n_envs}", option="--n-envs")
     if args.eval_every < 1:
-        raise HoverlabError(f"--eval-every must be a positive integer (env steps), got {args.eval_every}")
+        raise HoverlabError(f"--eval-every must be a positive integer (env steps), got {args.eval_every}", option="--eval-every")
     if not math.isfinite(args.target) or args.target < 0:
         raise HoverlabError(f"--target must be a fraction >= 0 (0.05 = within 5 % of LQR; 0 = never stop early), "
                             f"got {args.target}")
     if args.seed < 0:
-        raise HoverlabError(f"--seed must be an integer >= 0, got {args.seed}")
+        raise HoverlabError(f"--seed must be an integer >= 0, got {args.seed}", option="--seed")
     if args.algo == "lspi" and args.action_level != "motors":
         raise HoverlabError(f"--algo lspi learns motor-level policies (a quadratic Q in rotor thrusts); for "
                             f"--action-level {args.action_level} use --algo ars or ppo/sac/td3")

@@ -102,6 +102,9 @@ def _check_policy(policy, env, action_level):
                             f"{type(env).__name__} needs ({m},)")
     if not np.all(np.isfinite(out)):
         raise HoverlabError(f"the policy returns non-finite actions at the origin: {out}")
+    if np.max(np.abs(out)) > 1e6:
+        raise HoverlabError(f"the policy returns actions of size {np.max(np.abs(out)):.3g} at the origin, but actions "
+                            f"are normalized (1 = the rotor's half-range): a scaling error in the policy")
 
 
 def local_gain(policy, env: PlanarHoverLQEnv, step: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:

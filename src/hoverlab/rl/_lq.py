@@ -10,7 +10,7 @@ from ..analysis import linearize
 from ..control import LQRResult, lqr, sampled_data_weights
 from ..models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, QuadrotorParams
 
-from ._quad_task import X_MAX_3D
+from ._task import X_MAX_3D
 from ._task import OBS_BOUND, X_MAX
 
 

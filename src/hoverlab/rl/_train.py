@@ -92,8 +92,6 @@ def rollout_returns(task, Ws, x0, steps, rng, base=None):
         if not alive.any():
             break
         x = np.where(alive[:, None], x, task.lift(np.zeros((len(x), task.x_max.size))))
-        if task._stack is not None:
-            task._stack.bus["x"] = x
     return total
 
 
