@@ -357,7 +357,7 @@ def test_bad_input_is_refused_and_named(fn, exc, needle):
         with pytest.raises(exc) as info:
             fn()
     err = info.value
-    if exc is not DivergenceError and not issubclass(exc, DivergenceError):
+    if not isinstance(err, DivergenceError):
         assert isinstance(err, (ValueError, TypeError))
     assert needle in str(err), f"message does not name {needle!r}: {err}"
 

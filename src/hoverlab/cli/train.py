@@ -41,11 +41,13 @@ def _check(args):
     if args.iterations is not None and args.iterations < 1:
         raise HoverlabError(f"--iterations must be a positive integer, got {args.iterations}", option="--iterations")
     if args.timesteps < 1:
-        raise HoverlabError(f"--timesteps must be a positive integer (env steps), got {args.timesteps}", option="--timesteps")
+        raise HoverlabError(f"--timesteps must be a positive integer (env steps), got {args.timesteps}",
+                            option="--timesteps")
     if args.n_envs is not None and args.n_envs < 1:
         raise HoverlabError(f"--n-envs must be a positive integer, got {args.n_envs}", option="--n-envs")
     if args.eval_every < 1:
-        raise HoverlabError(f"--eval-every must be a positive integer (env steps), got {args.eval_every}", option="--eval-every")
+        raise HoverlabError(f"--eval-every must be a positive integer (env steps), got {args.eval_every}",
+                            option="--eval-every")
     if not math.isfinite(args.target) or args.target < 0:
         raise HoverlabError(f"--target must be a fraction >= 0 (0.05 = within 5 % of LQR; 0 = never stop early), "
                             f"got {args.target}")
