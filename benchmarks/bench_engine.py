@@ -2,8 +2,8 @@
 
 Work: N planar quadrotors, each with its own parameters (structure-of-arrays, vehicle index innermost),
 ``u = clip(u_hover - K x, 0, f_max)`` then one RK4 or Euler step, f64, one thread. The C kernel is one fused
-loop per integrator, compiled with ``cc -O3 -march=native -ffast-math`` (no compiler: that column is skipped
-with the reason). Also: one vehicle (N = 1, the per-step cost inside the compiled loop and per Python call),
+loop per integrator (written so that gcc vectorizes it, sine and cosine through glibc's libmvec), compiled with
+``cc -O3 -march=native -ffast-math`` (no compiler: that column is skipped with the reason). Also: one vehicle (N = 1, the per-step cost inside the compiled loop and per Python call),
 single Gymnasium envs against CartPole-v1 through ``gym.make``, and the 3D vector env at the attitude level.
 Medians of repeats; ``OPENBLAS_NUM_THREADS=1``. ``python benchmarks/bench_engine.py [--quick]``.
 """
@@ -25,48 +25,54 @@ import numpy as np  # noqa: E402
 
 C_SOURCE = r"""
 #include <math.h>
-static inline double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+/* One physics step of every vehicle; restrict pointers per row so gcc vectorizes the loop (with glibc's
+   libmvec for sin). cos(x) is written sin(x + pi/2): gcc would otherwise fuse sin and cos into sincos,
+   which it cannot vectorize. COS_SIN(th) gives both. */
+#define PIO2 1.5707963267948966
+#define PARAMS long n, double dt, const double *restrict K, \
+  double *restrict Y, double *restrict Z, double *restrict TH, double *restrict VY, double *restrict VZ, \
+  double *restrict OM, const double *restrict M, const double *restrict I, const double *restrict D, \
+  const double *restrict G, const double *restrict H, const double *restrict FM
 #define LOAD \
   double y = Y[i], z = Z[i], th = TH[i], vy = VY[i], vz = VZ[i], om = OM[i]; \
-  double m = M[i], in = I[i], d = D[i], g = G[i], h = H[i], fm = FM[i]; \
-  double f1 = clampd(h - (K[0]*y + K[1]*z + K[2]*th + K[3]*vy + K[4]*vz + K[5]*om), 0.0, fm); \
-  double f2 = clampd(h - (K[6]*y + K[7]*z + K[8]*th + K[9]*vy + K[10]*vz + K[11]*om), 0.0, fm); \
-  double T = (f1 + f2) / m, al = (f2 - f1) * d / in;
-#define ARRAYS \
-  double *Y = X, *Z = X + n, *TH = X + 2*n, *VY = X + 3*n, *VZ = X + 4*n, *OM = X + 5*n; \
-  const double *M = P, *I = P + n, *D = P + 2*n, *G = P + 3*n, *H = P + 4*n, *FM = P + 5*n;
+  double f1 = fmin(fmax(H[i] - (K[0]*y + K[1]*z + K[2]*th + K[3]*vy + K[4]*vz + K[5]*om), 0.0), FM[i]); \
+  double f2 = fmin(fmax(H[i] - (K[6]*y + K[7]*z + K[8]*th + K[9]*vy + K[10]*vz + K[11]*om), 0.0), FM[i]); \
+  double T = (f1 + f2) / M[i], al = (f2 - f1) * D[i] / I[i], g = G[i];
 
-void planar_euler(double *restrict X, const double *restrict P, const double *restrict K, long n, long steps,
-                  double dt) {
-  ARRAYS
-  for (long s = 0; s < steps; s++)
-    for (long i = 0; i < n; i++) {
-      LOAD
-      Y[i] = y + dt*vy; Z[i] = z + dt*vz; TH[i] = th + dt*om;
-      VY[i] = vy - dt*T*sin(th); VZ[i] = vz + dt*(T*cos(th) - g); OM[i] = om + dt*al;
-    }
+static void euler_step(PARAMS) {
+  for (long i = 0; i < n; i++) {
+    LOAD
+    double s = sin(th), c = sin(th + PIO2);
+    Y[i] = y + dt*vy; Z[i] = z + dt*vz; TH[i] = th + dt*om;
+    VY[i] = vy - dt*T*s; VZ[i] = vz + dt*(T*c - g); OM[i] = om + dt*al;
+  }
 }
 
-void planar_rk4(double *restrict X, const double *restrict P, const double *restrict K, long n, long steps,
-                double dt) {
-  ARRAYS
-  for (long s = 0; s < steps; s++)
-    for (long i = 0; i < n; i++) {
-      LOAD
-      double h2 = 0.5*dt;
-      double a1y = -T*sin(th), a1z = T*cos(th) - g;
-      double th2 = th + h2*om, vy2 = vy + h2*a1y, vz2 = vz + h2*a1z, om2 = om + h2*al;
-      double a2y = -T*sin(th2), a2z = T*cos(th2) - g;
-      double th3 = th + h2*om2, vy3 = vy + h2*a2y, vz3 = vz + h2*a2z, om3 = om + h2*al;
-      double a3y = -T*sin(th3), a3z = T*cos(th3) - g;
-      double th4 = th + dt*om3, vy4 = vy + dt*a3y, vz4 = vz + dt*a3z, om4 = om + dt*al;
-      double a4y = -T*sin(th4), a4z = T*cos(th4) - g;
-      double s6 = dt/6.0;
-      Y[i] = y + s6*(vy + 2*(vy2 + vy3) + vy4); Z[i] = z + s6*(vz + 2*(vz2 + vz3) + vz4);
-      TH[i] = th + s6*(om + 2*(om2 + om3) + om4);
-      VY[i] = vy + s6*(a1y + 2*(a2y + a3y) + a4y); VZ[i] = vz + s6*(a1z + 2*(a2z + a3z) + a4z);
-      OM[i] = om + dt*al;
-    }
+static void rk4_step(PARAMS) {
+  for (long i = 0; i < n; i++) {
+    LOAD
+    double h2 = 0.5*dt;
+    double a1y = -T*sin(th), a1z = T*sin(th + PIO2) - g;
+    double th2 = th + h2*om, vy2 = vy + h2*a1y, vz2 = vz + h2*a1z, om2 = om + h2*al;
+    double a2y = -T*sin(th2), a2z = T*sin(th2 + PIO2) - g;
+    double th3 = th + h2*om2, vy3 = vy + h2*a2y, vz3 = vz + h2*a2z, om3 = om + h2*al;
+    double a3y = -T*sin(th3), a3z = T*sin(th3 + PIO2) - g;
+    double th4 = th + dt*om3, vy4 = vy + dt*a3y, vz4 = vz + dt*a3z, om4 = om + dt*al;
+    double a4y = -T*sin(th4), a4z = T*sin(th4 + PIO2) - g;
+    double s6 = dt/6.0;
+    Y[i] = y + s6*(vy + 2*(vy2 + vy3) + vy4); Z[i] = z + s6*(vz + 2*(vz2 + vz3) + vz4);
+    TH[i] = th + s6*(om + 2*(om2 + om3) + om4);
+    VY[i] = vy + s6*(a1y + 2*(a2y + a3y) + a4y); VZ[i] = vz + s6*(a1z + 2*(a2z + a3z) + a4z);
+    OM[i] = om + dt*al;
+  }
+}
+
+#define ROWS(X, P) n, dt, K, X, X + n, X + 2*n, X + 3*n, X + 4*n, X + 5*n, P, P + n, P + 2*n, P + 3*n, P + 4*n, P + 5*n
+void planar_euler(double *X, const double *P, const double *K, long n, long steps, double dt) {
+  for (long s = 0; s < steps; s++) euler_step(ROWS(X, P));
+}
+void planar_rk4(double *X, const double *P, const double *K, long n, long steps, double dt) {
+  for (long s = 0; s < steps; s++) rk4_step(ROWS(X, P));
 }
 """
 

@@ -27,7 +27,7 @@ except ImportError:  # pragma: no cover - exercised by HOVERLAB_JIT=0 in the tes
 ENABLED = numba is not None and os.environ.get("HOVERLAB_JIT", "1") != "0"
 
 # Fast-math without 'nnan'/'ninf': divergence detection must still see NaN and inf.
-_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+_FASTMATH = {"nsz", "arcp", "contract", "afn"}  # no "reassoc": Cody-Waite reductions stay exact
 _MARK = "_hoverlab_kernel"
 
 
@@ -43,7 +43,7 @@ def kernel(fn=None, *, inline: bool = False):
 class Twins:
     """Compiled copies of the marked functions of some modules, by name (the plain functions without Numba)."""
 
-    def __init__(self, modules, base: "Twins | None" = None):
+    def __init__(self, modules, base: "Twins | None" = None, swap: dict | None = None):
         self._plain = dict(base._plain) if base else {}
         self._globals = dict(base._globals) if base else {}
         new = {}
@@ -59,6 +59,9 @@ class Twins:
         if ENABLED:
             for name, f in new.items():  # names resolve lazily, so the order does not matter
                 self._globals[name] = self._compile(f, parallel=False)
+            # ``swap``: a global name the compiled code should resolve to another kernel (e.g. sin -> fast_sin)
+            for name, other in (swap or {}).items():
+                self._globals[name] = self._globals[other]
 
     def _compile(self, f, parallel):
         copy = types.FunctionType(f.__code__, self._globals, f.__name__, f.__defaults__, f.__closure__)
@@ -75,8 +78,8 @@ class Twins:
         return self._compile(self._plain[name], parallel=True) if ENABLED else self._plain[name]
 
 
-def twins(*modules, base: Twins | None = None) -> Twins:
-    return Twins(modules, base)
+def twins(*modules, base: Twins | None = None, swap: dict | None = None) -> Twins:
+    return Twins(modules, base, swap)
 
 
 def kernel_loop():

@@ -18,7 +18,7 @@ from ._inner import (actuate, clip, pid_axis, planar_attitude, planar_mix, plana
 from ._integrate import planar_step, quadrotor_step
 import sys
 
-from . import _inner, _integrate, _physics
+from . import _inner, _integrate, _mathfn, _physics
 from ._jit import ENABLED, kernel, kernel_loop, twins
 
 _prange = kernel_loop()
@@ -277,5 +277,6 @@ def _quad_plant(X, U, W, P, method, dt, out):
             out[i, j] = r[j]
 
 #: the compiled twins of the engine's functions (physics, integrators, inner loops, kernels), by name
-COMPILED = twins(_physics, _integrate, _inner, sys.modules[__name__])
+COMPILED = twins(_mathfn, _physics, _integrate, _inner, sys.modules[__name__],
+                 swap={"sin": "fast_sin", "cos": "fast_cos"})  # vectorizable sine and cosine in the kernels
 _PARALLEL = {name: COMPILED.parallel(name) for name in ("_planar_batch", "_quad_batch")}

@@ -17,6 +17,9 @@ import numpy as np
 
 from ._jit import kernel
 
+# NumPy's (complex-safe, for the complex step); the compiled twins use the vectorizable ones of _mathfn
+sin, cos = np.sin, np.cos
+
 
 def double_integrator_rhs(p, v, force, f_ext, mass):
     """``p_dot = v``, ``v_dot = (F + f_ext) / m``."""
@@ -26,7 +29,7 @@ def double_integrator_rhs(p, v, force, f_ext, mass):
 def pendulum_rhs(theta, omega, torque, tau_ext, mass, length, gravity, damping):
     """``theta_ddot = -g/l sin(theta) - b/(m l^2) omega + (tau + tau_ext)/(m l^2)``; theta = 0 hangs down."""
     ml2 = mass * length**2
-    alpha = -gravity / length * np.sin(theta) - damping / ml2 * omega + (torque + tau_ext) / ml2
+    alpha = -gravity / length * sin(theta) - damping / ml2 * omega + (torque + tau_ext) / ml2
     return omega, alpha
 
 
@@ -36,8 +39,8 @@ def planar_rhs(theta, vy, vz, omega, f1, f2, fy, fz, mass, inertia, arm, gravity
     force ``(fy, fz)`` (N): ``y_ddot = -(F/m) sin(theta) + fy/m``, ``z_ddot = (F/m) cos(theta) - g + fz/m``,
     ``theta_ddot = (f2 - f1) d / I``."""
     thrust = f1 + f2
-    ay = -thrust / mass * np.sin(theta) + fy / mass
-    az = thrust / mass * np.cos(theta) - gravity + fz / mass
+    ay = -thrust / mass * sin(theta) + fy / mass
+    az = thrust / mass * cos(theta) - gravity + fz / mass
     return vy, vz, omega, ay, az, (f2 - f1) * arm / inertia
 
 
