@@ -2,10 +2,11 @@
 
 Work: N planar quadrotors, each with its own parameters (structure-of-arrays, vehicle index innermost),
 ``u = clip(u_hover - K x, 0, f_max)`` then one RK4 or Euler step, f64, one thread. The C kernel is one fused
-loop per integrator (written so that gcc vectorizes it, sine and cosine through glibc's libmvec), compiled with
-``cc -O3 -march=native -ffast-math`` (no compiler: that column is skipped with the reason). Also: one vehicle (N = 1, the per-step cost inside the compiled loop and per Python call),
-single Gymnasium envs against CartPole-v1 through ``gym.make``, and the 3D vector env at the attitude level.
-Medians of repeats; ``OPENBLAS_NUM_THREADS=1``. ``python benchmarks/bench_engine.py [--quick]``.
+loop per integrator (written so that gcc vectorizes it, sine and cosine through glibc's libmvec), compiled
+with ``cc -O3 -march=native -ffast-math`` (no compiler: that column is skipped with the reason). Also: one
+vehicle (N = 1, the per-step cost inside the compiled loop and per Python call), single Gymnasium envs
+against CartPole-v1 through ``gym.make``, and the 3D vector env at the attitude level. Medians of repeats;
+``OPENBLAS_NUM_THREADS=1``. ``python benchmarks/bench_engine.py [--quick]``.
 """
 
 from __future__ import annotations

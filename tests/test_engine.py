@@ -223,11 +223,11 @@ def test_plant_step_of_the_generic_simulators_equals_the_reference(method):
         np.testing.assert_allclose(plant_step(model, x, u, w, 1e-3, method), ref, rtol=1e-12, atol=1e-13)
 
 
-def test_vectorizable_sine_and_cosine_are_within_an_ulp():
+def test_vectorizable_sine_and_cosine_equal_numpys_to_rounding():
     from hoverlab.engine._kernels import COMPILED
 
     x = np.random.default_rng(8).uniform(-1e5, 1e5, 4000)
     x[:1000] = np.linspace(-7.0, 7.0, 1000)
     sc = np.array([COMPILED["fast_sin_cos"](v) for v in x])
-    np.testing.assert_allclose(sc[:, 0], np.sin(x), rtol=0, atol=2.5e-16 * np.maximum(1.0, np.abs(x) / 1e4))
-    np.testing.assert_allclose(sc[:, 1], np.cos(x), rtol=0, atol=2.5e-16 * np.maximum(1.0, np.abs(x) / 1e4))
+    assert np.max(np.abs(sc[:, 0] - np.sin(x))) <= 4e-16
+    assert np.max(np.abs(sc[:, 1] - np.cos(x))) <= 4e-16

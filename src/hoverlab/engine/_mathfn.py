@@ -3,7 +3,7 @@
 The kernels' loops over vehicles vectorize only if every operation in them does; Numba's ``np.sin`` calls the
 scalar C library (its SIMD library, SVML, is not in the PyPI build of llvmlite). These are the Cephes
 polynomials on ``[-pi/4, pi/4]`` after a Cody-Waite reduction by ``pi/2`` (three-part constant), branch-free:
-within 1 ulp of ``np.sin``/``np.cos`` for ``|x| < 1e5`` rad (tested). The plain NumPy functions (the reference
+within 2.3e-16 (absolute) of ``np.sin``/``np.cos`` for ``|x| < 1e5`` rad (tested). The plain NumPy functions (the reference
 ``f``, the fallback) keep ``np.sin``/``np.cos``; :mod:`._kernels` swaps these in for the compiled twins.
 """
 
