@@ -22,6 +22,7 @@ from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor
 from hoverlab.sensing import Gyro, KalmanFilter, MotionCapture
 from hoverlab.sim import c2d
 from hoverlab.stack import REPLACED_BLOCK, PolicyLevel, flight_stack
+from hoverlab.studies import PluginConfig, plugin_levels
 from hoverlab.world import Gusts
 
 TITLE = "Robotics là gì — bản đồ stack Sense–Think–Act"
@@ -206,7 +207,18 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     ax.set_title("Vòng attitude lấy mẫu (PD, ωn = 25 rad/s, giữ bậc 0): ρ > 1 ⇒ lật")
     ax.legend(fontsize=7)
     res.figures.append(save_figure(fig, out_dir, "lec01_sampled_attitude.png"))
+
+    # 4. which plug-in point is riskiest? The same hover at each level, nominal vs realistic vehicle
+    levels = plugin_levels(seed=0, config=PLUGIN_TOUR)
+    res.figures.append(levels.figure(pathlib.Path(out_dir) / "lec01_tour_plugin_levels.png"))
+    res.numbers["plugin_levels_rms_m"] = {lv: list(v) for lv, v in levels.rms["hover"].items()}
+    res.claims += [Claim(c["lecture"], c["seed_says"], c["measured"], Verdict(c["verdict"]), c["why"])
+                   for c in levels.claims()]
     return res
+
+
+#: the tour's size of the plug-in study (``python -m hoverlab.studies`` runs the full one of the lecture's text)
+PLUGIN_TOUR = PluginConfig(vehicles=2, T=2.0, settle=0.5, tasks=("hover",))
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from hoverlab.control import StateFeedback, actuator_demand, bryson, lqr, quadra
 from hoverlab.lectures import Claim, LectureResult, Verdict, format_result, pyplot, save_figure, seed_code
 from hoverlab.models import LinearModel, PlanarQuadrotor, PlanarQuadrotorParams
 from hoverlab.sim import StepStabilityWarning, c2d, check_step_stability, simulate, simulate_adaptive, simulate_linear
+from hoverlab.studies import RealityGapConfig, ROAConfig, reality_gap, region_of_attraction
 
 TITLE = "LQR — gain tối ưu từ mô hình"
 HERE = pathlib.Path(__file__).resolve().parent
@@ -239,7 +240,26 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a2.set_title("Gain đòi motor bao nhiêu (|x| ≤ x_max)")
     a2.legend()
     res.figures.append(save_figure(fig, out_dir, "lec05_bryson.png"))
+    res.claims += lqr_limits(out_dir, res)
     return res
+
+
+#: the tour's grids for LQR's limits (``python -m hoverlab.studies`` runs the full ones of the lecture's text)
+ROA_TOUR = ROAConfig(tilts=(0.0, 1.5, 3.0), offsets=(0.0, 3.0, 6.0), T=2.5)
+GAP_TOUR = RealityGapConfig(vehicles=3, T=2.0, R_scales=(1.0, 0.1), position_scales=(1.0, 0.5))
+
+
+def lqr_limits(out_dir, res):
+    """Section "Vá giới hạn của LQR", small enough for the tour: saturated LQR vs gain scheduling vs MPC over
+    initial tilt x offset, and Lab 1's exported gain on realistic vehicles with a retune."""
+    roa = region_of_attraction("planar", seed=0, config=ROA_TOUR)
+    res.figures.append(roa.figure(pathlib.Path(out_dir) / "lec05_tour_roa.png"))
+    gap = reality_gap(seed=0, config=GAP_TOUR)
+    res.figures.append(gap.figure(pathlib.Path(out_dir) / "lec05_tour_reality_gap.png"))
+    res.numbers["roa_recovered"] = {c: roa.fraction(c) for c in ("lqr", "scheduled", "mpc")}
+    res.numbers["reality_gap"] = gap.as_dict()
+    return [Claim(c["lecture"], c["seed_says"], c["measured"], Verdict(c["verdict"]), c["why"])
+            for c in roa.claims() + gap.claims()]
 
 
 def theory_sections(plt, out_dir, model, A, Bw, bryson_lqr, Qb, Rb, figures):

@@ -155,6 +155,23 @@ class VehicleBatch:
         for row, v in zip(rows, (hover_true, a.hover_rotor_cmd, a.rotor_scale, a.thrust_hover, a.thrust_spread,
                                  a.thrust_per_accel)):
             self.B[row] = v
+        # the inner loops' rows at hover (contiguous: true rotor thrusts, action, held setpoint, held rotor command,
+        # integrators), copied by reset() in one assignment
+        fmax = self.B[L.P_FMAX if planar else L.Q_FMAX].astype(float)
+        true = np.clip(a.motor_gain * a.hover_rotor_cmd, 0.0, fmax)
+        if planar:
+            self._loop_rows = (L.P_U, L.P_RI + 1)
+            rows = np.zeros((L.P_RI + 1 - L.P_U, self.num))
+            rows[0:2] = true
+            rows[L.P_RC - L.P_U:L.P_RC - L.P_U + 2] = a.hover_rotor_cmd
+            rows[L.P_SP - L.P_U] = a.thrust_hover
+        else:
+            self._loop_rows = (L.Q_U, L.Q_RI + 3)
+            rows = np.zeros((L.Q_RI + 3 - L.Q_U, self.num))
+            rows[0:4] = true
+            rows[L.Q_RC - L.Q_U:L.Q_RC - L.Q_U + 4] = a.hover_rotor_cmd
+            rows[L.Q_SP - L.Q_U] = a.thrust_hover
+        self._hover_rows = rows.astype(self.dtype)
 
     # -- state ------------------------------------------------------------------------------------------
     @property
@@ -180,26 +197,11 @@ class VehicleBatch:
         """Put vehicles (all, or ``idx``) at states ``x`` (``(n, nx)``) with the inner loops at hover: held
         setpoint = hover thrust and level attitude, integrators zero, rotors at the true hover thrust."""
         sel = slice(None) if idx is None else np.asarray(idx)
-        x = np.asarray(x, float)
-        self.B[:self.nx, sel] = x.T
-        self.B[L.P_STATUS if self.planar else L.Q_STATUS, sel] = 0.0
-        self.B[L.P_COST if self.planar else L.Q_COST, sel] = 0.0
-        a = self.actuation
-        hov = a.hover_rotor_cmd[sel]
-        true = np.clip(a.motor_gain[sel] * hov, 0.0, self.B[L.P_FMAX if self.planar else L.Q_FMAX, sel])
-        if self.planar:
-            self.B[L.P_U:L.P_U + 2, sel] = true
-            self.B[L.P_RC:L.P_RC + 2, sel] = hov
-            self.B[L.P_SP, sel], self.B[L.P_SP + 1, sel] = a.thrust_hover[sel], 0.0
-            self.B[L.P_PI:L.P_RI + 1, sel] = 0.0
-            self.B[L.P_ACT:L.P_ACT + 2, sel] = 0.0
-        else:
-            self.B[L.Q_U:L.Q_U + 4, sel] = true
-            self.B[L.Q_RC:L.Q_RC + 4, sel] = hov
-            self.B[L.Q_SP, sel] = a.thrust_hover[sel]
-            self.B[L.Q_SP + 1:L.Q_SP + 4, sel] = 0.0
-            self.B[L.Q_PI:L.Q_RI + 3, sel] = 0.0
-            self.B[L.Q_ACT:L.Q_ACT + 4, sel] = 0.0
+        self.B[:self.nx, sel] = np.asarray(x, float).T
+        r0, r1 = self._loop_rows
+        self.B[r0:r1, sel] = self._hover_rows[:, sel]
+        c = L.P_COST if self.planar else L.Q_COST
+        self.B[c:c + 2, sel] = 0.0  # cost and status
 
     # -- stepping ---------------------------------------------------------------------------------------
     def set_action(self, a) -> None:

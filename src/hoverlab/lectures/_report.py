@@ -32,6 +32,17 @@ TITLES = {
 
 #: caption of each figure the lecture demos write, keyed by file name
 CAPTIONS = {
+    "lec05_tour_roa.png": "Region of attraction, planar, sampled over initial tilt x lateral offset (the tour's "
+                          "3 x 3 grid, 2.5 s flights): which starts saturated LQR, gain scheduling and MPC (rotor "
+                          "limits as constraints, terminal cost P) bring back to hover, and the peak rotor command "
+                          "each asks for against the motor limit.",
+    "lec05_tour_reality_gap.png": "Lab 1's reality gap: the exported Crazyflie LQR gain on the nominal model and on "
+                                  "randomized realistic vehicles (motor lag, latency, PWM quantization and curve, "
+                                  "battery sag, sensor noise and bias, mass +-10 %), and the retune that wins most "
+                                  "of the loss back.",
+    "lec01_tour_plugin_levels.png": "The same hover flown with the policy plugged in at each of Lecture 1's three "
+                                    "levels (waypoint, attitude, motors), on the nominal model and on realistic "
+                                    "vehicles: how much each level degrades.",
     "lec01_loop_rates.png": "Which block of the flight stack runs when (first 30 ms; plant at 1 kHz), and the "
                             "closed loop running for real: gusty wind, noisy motion capture, Kalman estimate "
                             "against the true position and the waypoints.",

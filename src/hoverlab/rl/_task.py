@@ -202,7 +202,8 @@ class _HoverTask:
     # -- states -----------------------------------------------------------------------------------------
     def initial_states(self, rng, n):
         """Uniform in ``+-init_scale * x_max`` (the error-state box; the 3D task lifts it to a quaternion)."""
-        return rng.uniform(-1.0, 1.0, size=(n, self.n_err)) * self.x_max * self.init_scale
+        # uniform(-1, 1) drawn as 2 u - 1 (the same numbers; Generator.uniform is slow for one vehicle)
+        return (2.0 * rng.random((n, self.n_err)) - 1.0) * (self.x_max * self.init_scale)
 
     def lift(self, x):
         return np.asarray(x, float)
