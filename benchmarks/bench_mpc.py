@@ -25,7 +25,9 @@ def _time(fn, states, repeats=5):
     return float(np.median(per))
 
 
-def main(steps: int = 300, repeats: int = 5) -> dict:
+def main(steps: int = 300, repeats: int = 5, quick: bool = False) -> dict:
+    if quick:  # run_all.py --quick
+        steps, repeats = 60, 3
     from hoverlab.analysis import linearize
     from hoverlab.control import LinearMPC, lqr
     from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor
@@ -50,8 +52,9 @@ def main(steps: int = 300, repeats: int = 5) -> dict:
         out[name] = {"mpc_ms": 1e3 * t_mpc, "lqr_ms": 1e3 * t_lqr, "ratio": t_mpc / t_lqr,
                      "goal_ms": 1.0 if name == "planar" else 3.0, "variables": mpc.num_variables,
                      "stats": mpc.stats.as_dict()}
+    print(json.dumps(out, indent=1))
     return out
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=1))
+    main()

@@ -59,7 +59,8 @@ def step_metrics(t, y, final: float | None = None, reference: float | None = Non
     reference = None if reference is None else scalar("reference", reference)
     size = yf - y0
     if size == 0:
-        raise HoverlabError("the response has zero step size (final == initial); metrics are undefined")
+        raise HoverlabError(f"y must change over the step: the response has zero step size (final == initial = {yf:g}); "
+                            f"metrics are undefined", "y")
     # work with a rising response from 0 to 1
     s = (y - y0) / size
     k_peak = int(np.argmax(s))

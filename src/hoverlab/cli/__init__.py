@@ -34,7 +34,10 @@ class _Parser(argparse.ArgumentParser):
         option = None
         if message.startswith("argument "):
             option = message[len("argument "):].split(":", 1)[0].split("/")[0].strip() or None
-        raise UsageError(f"{message}\n{self.format_usage().strip()}", option)
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        exc = UsageError(f"{message} (see '{self.prog} --help')", option)
+        exc.command = command
+        raise exc
 
 #: command name -> module under ``hoverlab.cli`` that implements it (the one registry of commands).
 COMMANDS: dict[str, str] = {
@@ -100,7 +103,7 @@ def main(argv=None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
     except UsageError as exc:
-        return _fail("", str(exc), 2, as_json, exc.option)
+        return _fail(getattr(exc, "command", ""), " ".join(str(exc).split()), 2, as_json, exc.option)
     try:
         return int(args.func(args) or 0)
     except (HoverlabError, DivergenceError, ValueError, KeyError) as exc:

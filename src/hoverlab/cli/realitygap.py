@@ -20,9 +20,9 @@ def run(args) -> int:
     from ..studies import RealityGapConfig, reality_gap
 
     if args.vehicles < 1:
-        raise HoverlabError(f"--vehicles must be a whole number >= 1, got {args.vehicles}")
+        raise HoverlabError(f"--vehicles must be a whole number >= 1, got {args.vehicles}", "--vehicles")
     if not args.T > 0:
-        raise HoverlabError(f"--T must be a duration > 0 s, got {args.T}")
+        raise HoverlabError(f"--T must be a duration > 0 s, got {args.T}", "--T")
     res = reality_gap(args.seed, RealityGapConfig(vehicles=args.vehicles, T=args.T))
     doc = res.as_dict()
     if args.plot:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import HoverlabError, as_matrix, as_vector
+from .._validate import HoverlabError, ShapeError, as_array, as_matrix, as_vector, describe
 
 
 class ActuatorLimitWarning(UserWarning):
@@ -45,16 +45,39 @@ def actuator_demand(K, x_max, u_ref, u_min, u_max, input_names=None, warn: bool 
     The maximum of a linear function over a box sits at a corner: ``sum_i |K_ji| x_max_i``. With
     ``warn`` an :class:`ActuatorLimitWarning` says which input saturates and by how much.
     """
-    K = as_matrix("K", K)
+    K = as_matrix("K", K, what=" (inputs x states)")
     m, n = K.shape
-    x_max = as_vector("x_max", x_max, n, what=" (columns of K)")
+    x_max = as_vector("x_max", x_max, what=" (one bound per state, columns of K)")
+    if x_max.shape[-1] != n:
+        if K.shape[0] == x_max.shape[-1]:
+            raise ShapeError(f"K must be inputs x states ({K.shape[1]}x{K.shape[0]} for {x_max.shape[-1]} states in "
+                             f"x_max), got {m}x{n}; pass K, not K.T", "K")
+        raise ShapeError(f"x_max must have {n} entries (columns of K), got shape {x_max.shape}", "x_max")
     if np.any(x_max < 0):
-        raise HoverlabError(f"x_max must be >= 0, got {x_max}")
-    u_ref, u_min, u_max = (np.broadcast_to(np.asarray(v, float), (m,)) for v in (u_ref, u_min, u_max))
+        raise HoverlabError(f"x_max must be >= 0, got {x_max}", "x_max")
+    vals = []
+    for name, v in (("u_ref", u_ref), ("u_min", u_min), ("u_max", u_max)):
+        arr = as_array(name, v, what=" (N)", finite=name == "u_ref")
+        if np.any(np.isnan(arr)):
+            raise HoverlabError(f"{name} must not contain NaN, got {describe(arr)}", name)
+        try:
+            vals.append(np.broadcast_to(arr, (m,)))
+        except ValueError:
+            raise ShapeError(f"{name} must be a number or have {m} entries (rows of K), got shape {arr.shape}",
+                             name) from None
+    u_ref, u_min, u_max = vals
+    if np.any(u_min > u_max):
+        j = int(np.argmax(u_min > u_max))
+        raise HoverlabError(f"u_min must be below u_max, got u_min = {u_min[j]:g} > u_max = {u_max[j]:g} (input "
+                            f"{j})", "u_min")
+    if input_names is not None:
+        if isinstance(input_names, str) or len(input_names) != m:
+            raise ShapeError(f"input_names must have {m} entries (rows of K), got {describe(input_names)}",
+                             "input_names")
     demand = np.abs(K) @ x_max
     headroom = np.minimum(u_max - u_ref, u_ref - u_min)
     if np.any(headroom < 0):
-        raise HoverlabError(f"u_ref {u_ref} lies outside the limits [{u_min}, {u_max}]")
+        raise HoverlabError(f"u_ref {u_ref} lies outside the limits [{u_min}, {u_max}]", "u_ref")
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(headroom > 0, demand / headroom, np.where(demand > 0, np.inf, 0.0))
     worst = np.sign(K) * x_max

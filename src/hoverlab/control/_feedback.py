@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from .._validate import HoverlabError, as_array, as_matrix, callable_, describe
+from .._validate import HoverlabError, InputTypeError, ShapeError, as_array, as_matrix, callable_, describe
 
 
 class StateFeedback:
@@ -28,8 +28,23 @@ class StateFeedback:
         self.error = None if error is None else callable_("error", error, "error(x) -> dx")
 
     def __call__(self, t, x):
-        dx = self.error(x) if self.error is not None else np.asarray(x) - self.x_ref
-        return self.u_ref - dx @ self.K.T
+        try:
+            dx = self.error(x) if self.error is not None else np.asarray(x) - self.x_ref
+            return self.u_ref - dx @ self.K.T
+        except (ValueError, TypeError) as err:
+            raise self._bad_state(x, err) from None
+
+    def _bad_state(self, x, err):
+        """The error for a state ``__call__`` could not use (the slow path, off the hot loop)."""
+        n = self.K.shape[1]
+        if x is None or isinstance(x, (str, bytes)) or np.asarray(x).dtype.kind not in "iufc":
+            return InputTypeError(f"x must be an array of {n} numbers (columns of K), got {describe(x)}", "x")
+        shape = np.shape(x) if self.error is None else np.shape(self.error(x))
+        name = "x" if self.error is None else "error(x)"
+        if len(shape) == 0 or shape[-1] != n:
+            return ShapeError(f"{name} must have {n} entries (columns of K), got shape {tuple(shape)}", "x")
+        return ShapeError(f"x must have a batch shape that matches x_ref {self.x_ref.shape} and u_ref "
+                          f"{self.u_ref.shape}, got shape {tuple(shape)}: {err}", "x")
 
 
 class OpenLoop:

@@ -18,9 +18,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._block import Block
-from .._validate import HoverlabError, as_vector, positive
+from .._validate import HoverlabError, as_vector, integer, positive
 from ..models import PlanarQuadrotor, Quadrotor
 from ._lqr import _check_lqr_inputs, lqr, sampled_data_weights
+
+
+#: longest prediction horizon LinearMPC accepts, steps (its QP has horizon * (n + m) variables)
+MAX_HORIZON = 1000
 
 
 @dataclass
@@ -64,9 +68,8 @@ class LinearMPC:
 
         A, B, Q, R = _check_lqr_inputs(A, B, Q, R)
         self.dt = positive("dt", dt, unit="s")
-        if int(horizon) != horizon or horizon < 1:
-            raise HoverlabError(f"horizon must be a whole number of steps >= 1, got {horizon}")
-        self.N = N = int(horizon)
+        self.N = N = integer("horizon", horizon, low=1, high=MAX_HORIZON,
+                             what=" (prediction steps; the QP grows with the horizon)")
         n, m = B.shape
         self.n, self.m = n, m
         self.u_min = np.full(m, -np.inf) if u_min is None else as_vector("u_min", u_min, m).copy()
@@ -232,8 +235,16 @@ class MPC(_InnerLoop):
 
     def __init__(self, model, Q, R, rate_hz: float = 500.0, horizon: int = 20, tilt_max: float | None = None,
                  **solver_options):
+        import inspect
+
         from ..analysis import linearize
 
+        valid = [p for p in inspect.signature(LinearMPC.__init__).parameters
+                 if p not in ("self", "A", "B", "Q", "R", "dt", "horizon", "u_min", "u_max", "x_min", "x_max")]
+        for key in solver_options:
+            if key not in valid:
+                raise HoverlabError(f"unknown MPC/OSQP option {key!r}; valid: {', '.join(valid)}", key)
+        integer("horizon", horizon, low=1, high=MAX_HORIZON, what=" (prediction steps; the QP grows with the horizon)")
         self._setup(model, rate_hz)
         A, B = linearize(model, error_state=self.three_d)
         n = A.shape[0]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.interpolate
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, as_vector, describe
 from ..models import Quadrotor
 from ._lqr import lqr
 from ._mpc import _InnerLoop
@@ -80,7 +80,10 @@ class GainScheduled(_InnerLoop):
         ``theta``, 3D on the grid ``tilts x tilts`` of ``(rx, ry)``."""
         from ..analysis import linearize
 
-        tilts = np.asarray(tilts, float)
+        tilts = as_vector("tilts", tilts, what=" (rad, the tilt grid)")
+        if tilts.size < 2 or np.any(np.diff(tilts) <= 0):
+            raise HoverlabError(f"tilts must be an increasing vector of >= 2 tilts (rad), got {describe(tilts)}",
+                                "tilts")
         x_eq, u_eq = model.equilibrium()
         dt = 1.0 / rate_hz
         if isinstance(model, Quadrotor):

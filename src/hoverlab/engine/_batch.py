@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import HoverlabError, as_vector, choice, positive
+from .._validate import HoverlabError, InputTypeError, ShapeError, as_array, as_vector, choice, describe, integer, positive
 from . import _layout as L
 from ._actuation import ActionRanges, Actuation
 from ._gains import AttitudeGains, PositionGains
@@ -35,6 +35,10 @@ def _rates(physics_hz, control_hz, attitude_hz, position_hz, level):
     return n_sub, att, pos
 
 
+#: the largest batch (the buffers hold about 60 numbers per vehicle)
+MAX_VEHICLES = 50_000_000
+
+
 class VehicleBatch:
     """``num`` planar or 3D quadrotors stepped together, one policy step at a time.
 
@@ -54,10 +58,13 @@ class VehicleBatch:
                  ranges: ActionRanges = ActionRanges(), trim: str = "true", divergence_bound: float = 1e6,
                  dtype=np.float64):
         if vehicle not in ("planar", "quadrotor"):
-            raise HoverlabError(f"vehicle must be 'planar' or 'quadrotor', got {vehicle!r}")
-        if int(num) != num or num < 1:
-            raise HoverlabError(f"num must be a positive whole number of vehicles, got {num!r}")
-        self.vehicle, self.num, self.nominal = vehicle, int(num), nominal
+            raise HoverlabError(f"vehicle must be 'planar' or 'quadrotor', got {vehicle!r}", "vehicle")
+        num = integer("num", num, low=1, high=MAX_VEHICLES, what=" (vehicles in the batch)")
+        fields = _PLANAR_FIELDS if vehicle == "planar" else _QUAD_FIELDS
+        if nominal is None or not all(hasattr(nominal, f) for f in fields):
+            kind = "PlanarQuadrotorParams" if vehicle == "planar" else "QuadrotorParams"
+            raise InputTypeError(f"nominal must be a {kind} (vehicle {vehicle!r}), got {describe(nominal)}", "nominal")
+        self.vehicle, self.num, self.nominal = vehicle, num, nominal
         self.planar = vehicle == "planar"
         self.level = choice("level", level, ActionLevel)
         self.physics_hz = float(positive("physics_hz", physics_hz, unit="Hz"))
@@ -83,8 +90,11 @@ class VehicleBatch:
         tau = positive("motor_tau", motor_tau, unit="s", allow_zero=True)
         lag = 1.0 if tau == 0 else 1.0 - np.exp(-self.dt / tau)
         n_err = 6 if self.planar else 12
-        q = np.ones(n_err) if cost_q is None else as_vector("cost_q", cost_q, n_err)
-        r = np.zeros(self.nu) if cost_r is None else as_vector("cost_r", np.broadcast_to(cost_r, (self.nu,)), self.nu)
+        q = np.ones(n_err) if cost_q is None else as_vector("cost_q", cost_q, n_err, what=" (diagonal of Q)")
+        r = np.zeros(self.nu) if cost_r is None else as_array("cost_r", cost_r)
+        if r.ndim == 0:
+            r = np.full(self.nu, float(r))
+        r = as_vector("cost_r", r, self.nu, what=" (diagonal of R, 1/N^2)")
         self._fill_shared(attitude_gains, position_gains, lag, q, r, positive("divergence_bound", divergence_bound))
         self.set_vehicles()
 
@@ -124,22 +134,49 @@ class VehicleBatch:
         batch's length (default: the nominal one), ``motor_gain`` true thrust per commanded thrust, ``f_ext`` a
         constant world force (N), ``(num, 2|3)``. With ``idx`` only those vehicles change (arrays then have
         ``len(idx)`` entries)."""
-        sel = slice(None) if idx is None else np.asarray(idx)
-        n = self.num if idx is None else len(sel)
+        sel, n = self._selection(idx)
         p = self.nominal if params is None else params
         fields = _PLANAR_FIELDS if self.planar else _QUAD_FIELDS
+        if not all(hasattr(p, f) for f in fields):
+            kind = "PlanarQuadrotorParams" if self.planar else "QuadrotorParams"
+            raise InputTypeError(f"params must be a {kind} for this {self.vehicle} batch, got {describe(p)}", "params")
         rows = ((L.P_MASS, L.P_INERTIA, L.P_ARM, L.P_GRAV, L.P_FMAX) if self.planar else
                 (L.Q_MASS, L.Q_IXX, L.Q_IYY, L.Q_IZZ, L.Q_ARM, L.Q_KT, L.Q_GRAV, L.Q_FMAX))
         for name, row in zip(fields, rows):
-            self.B[row, sel] = np.broadcast_to(np.asarray(getattr(p, name), float), (n,))
-        gain = np.broadcast_to(np.asarray(positive("motor_gain", motor_gain), float), (n,))
-        self.B[L.P_GAIN if self.planar else L.Q_GAIN, sel] = gain
+            self.B[row, sel] = self._per_vehicle(f"params.{name}", getattr(p, name), n)
+        self.B[L.P_GAIN if self.planar else L.Q_GAIN, sel] = self._per_vehicle(
+            "motor_gain", positive("motor_gain", motor_gain), n)
         wind_dim = 2 if self.planar else 3
-        w = np.zeros((n, wind_dim)) if f_ext is None else np.broadcast_to(
-            as_vector("f_ext", f_ext, wind_dim, batched=True), (n, wind_dim))
+        if f_ext is None:
+            w = np.zeros((n, wind_dim))
+        else:
+            w = as_vector("f_ext", f_ext, wind_dim, batched=True, what=" (world force per vehicle, N)")
+            if w.ndim > 2 or (w.ndim == 2 and w.shape[0] not in (1, n)):
+                raise ShapeError(f"f_ext must be ({wind_dim},) or ({n}, {wind_dim}) (N), got shape {w.shape}", "f_ext")
+            w = np.broadcast_to(w, (n, wind_dim))
         f0 = L.P_FEXT if self.planar else L.Q_FEXT
         self.B[f0:f0 + wind_dim, sel] = w.T
         self._update_actuation()
+
+    def _selection(self, idx):
+        """``(selector, count)`` of the vehicles ``idx`` (all when ``None``), checked against the batch."""
+        if idx is None:
+            return slice(None), self.num
+        sel = np.asarray(idx)
+        if sel.dtype.kind not in "iu" or sel.ndim != 1 or sel.size == 0 or sel.min() < 0 or sel.max() >= self.num:
+            raise HoverlabError(f"idx must be vehicle indices in 0..{self.num - 1}, got {describe(idx)}", "idx")
+        return sel, sel.size
+
+    @staticmethod
+    def _per_vehicle(name, value, n):
+        """A scalar or one value per selected vehicle, as ``(n,)``."""
+        arr = as_array(name, value)
+        if arr.ndim == 0 or arr.shape == (1,):
+            return np.full(n, float(arr.reshape(-1)[0]))
+        if arr.shape != (n,):
+            raise ShapeError(f"{name} must be a scalar or have {n} entries (one per vehicle), got shape {arr.shape}",
+                             name)
+        return arr
 
     def _update_actuation(self):
         p, planar = self.nominal, self.planar
@@ -196,8 +233,13 @@ class VehicleBatch:
     def reset(self, x, idx=None):
         """Put vehicles (all, or ``idx``) at states ``x`` (``(n, nx)``) with the inner loops at hover: held
         setpoint = hover thrust and level attitude, integrators zero, rotors at the true hover thrust."""
-        sel = slice(None) if idx is None else np.asarray(idx)
-        self.B[:self.nx, sel] = np.asarray(x, float).T
+        sel, n = self._selection(idx)
+        x = np.asarray(x, float) if type(x) is np.ndarray and x.dtype == np.float64 else as_array("x", x)
+        if x.shape != (n, self.nx):
+            raise ShapeError(f"x must have shape ({n}, {self.nx}) (vehicles, state entries), got {x.shape}", "x")
+        if not np.all(np.isfinite(x)):
+            raise HoverlabError("x must contain only finite numbers (the vehicles' states)", "x")
+        self.B[:self.nx, sel] = x.T
         r0, r1 = self._loop_rows
         self.B[r0:r1, sel] = self._hover_rows[:, sel]
         c = L.P_COST if self.planar else L.Q_COST
@@ -205,9 +247,16 @@ class VehicleBatch:
 
     # -- stepping ---------------------------------------------------------------------------------------
     def set_action(self, a) -> None:
-        """Normalized actions ``(num, action_dim)``; clipped to [-1, 1] inside the kernel."""
+        """Normalized actions ``(num, action_dim)``, finite; clipped to [-1, 1] inside the kernel."""
+        a = np.asarray(a, float) if type(a) is np.ndarray and a.dtype.kind == "f" else as_array("a", a, finite=False)
+        if a.shape != (self.num, self.action_dim):
+            raise ShapeError(f"a must have shape ({self.num}, {self.action_dim}) (vehicles, action entries), got "
+                             f"{a.shape}", "a")
+        if not np.all(np.isfinite(a)):
+            raise HoverlabError("a must contain only finite numbers (normalized actions; out-of-range values are "
+                                "clipped, NaN and inf are not)", "a")
         a0 = L.P_ACT if self.planar else L.Q_ACT
-        self.B[a0:a0 + self.action_dim] = np.asarray(a).T
+        self.B[a0:a0 + self.action_dim] = a.T
 
     def step(self, a=None) -> np.ndarray:
         """One policy step (``n_sub`` physics steps) with actions ``a`` (or those already set); returns the

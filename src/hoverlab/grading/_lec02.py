@@ -9,7 +9,8 @@ from ._core import Exercise, Wrong, close
 
 
 def check_jacobians(fn):
-    for params in (PlanarQuadrotorParams.seed(), PlanarQuadrotorParams(mass=0.5, inertia=2e-3, arm=0.2, gravity=9.81)):
+    for params in (PlanarQuadrotorParams.seed(), PlanarQuadrotorParams(mass=0.5, inertia=2e-3, arm=0.2, gravity=9.81,
+                                                                           rotor_thrust_max=5.0)):
         A_ref, B_ref = linearize(PlanarQuadrotor(params))
         out = fn(params.mass, params.inertia, params.arm, params.gravity)
         if not isinstance(out, tuple) or len(out) != 2:

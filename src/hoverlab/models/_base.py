@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import as_vector
+from .._validate import InputTypeError, ShapeError, HoverlabError, as_vector, describe
 
 
 def _stack(parts) -> np.ndarray:
@@ -15,6 +15,64 @@ def _stack(parts) -> np.ndarray:
         return np.stack(parts, axis=-1)
     except ValueError:  # e.g. a constant input against a batch of states
         return np.stack(np.broadcast_arrays(*parts), axis=-1)
+
+
+def _params_or_default(model_name: str, params, cls, kwargs):
+    """``params`` checked to be a ``cls`` (with ``kwargs`` applied), or ``cls(**kwargs)``."""
+    if params is None:
+        return cls(**kwargs)
+    if not isinstance(params, cls):
+        kind = type(params).__name__
+        got = f"{kind} {describe(params)}" if isinstance(params, (int, float, str, bytes, np.generic)) else kind
+        raise InputTypeError(f"params must be a {cls.__name__} (parameters of {model_name}), got {got}", "params")
+    if kwargs:
+        from dataclasses import replace
+        params = replace(params, **kwargs)
+    return params
+
+
+def _check_hover(params, per_rotor) -> None:
+    """Refuse a hover that needs more than ``rotor_thrust_max`` per rotor."""
+    h = np.asarray(params.hover_rotor_thrust, float)
+    fmax = np.asarray(params.rotor_thrust_max, float)
+    bad = np.broadcast_to(h > fmax, np.broadcast_shapes(h.shape, fmax.shape))
+    if np.any(bad):
+        i = tuple(int(k) for k in np.argwhere(bad)[0]) if bad.ndim else ()
+        hf, ff = float(np.broadcast_to(h, bad.shape)[i]), float(np.broadcast_to(fmax, bad.shape)[i])
+        mf = float(np.broadcast_to(np.asarray(params.mass, float), bad.shape)[i])
+        where = f" (vehicle {i[0]} of the batch)" if i else ""
+        raise HoverlabError(f"rotor_thrust_max = {ff:g} N cannot hover mass {mf:g} kg{where} (needs {hf:.3g} N per "
+                            f"{per_rotor}): no hover equilibrium within the rotor limits; raise rotor_thrust_max or lower "
+                            f"mass", "rotor_thrust_max")
+
+
+def _coerce_xu(model, x, u):
+    """The slow path of ``f``'s cheap shape check: convert sequences, or raise naming ``x`` / ``u``."""
+    out = []
+    for name, v, sig in (("x", x, model.state), ("u", u, model.input)):
+        what = f"{'state' if name == 'x' else 'input'} of {model.name}: {', '.join(sig.names)}"
+        if v is None or isinstance(v, (str, bytes)):
+            raise InputTypeError(f"{name} must be an array of {len(sig)} numbers ({what}), got {describe(v)}", name)
+        try:
+            arr = v if hasattr(v, "shape") and hasattr(v, "dtype") else np.asarray(v)
+        except ValueError:
+            raise ShapeError(f"{name} must be a rectangular array ({what}), got {describe(v)}", name) from None
+        if getattr(arr.dtype, "kind", "f") not in "iufc":
+            raise InputTypeError(f"{name} must contain numbers ({what}), got {describe(v)}", name)
+        if arr.ndim == 0 or arr.shape[-1] != len(sig):
+            raise ShapeError(f"{name} must have {len(sig)} entries ({what}) on its last axis, got shape "
+                             f"{tuple(arr.shape)}", name)
+        out.append(arr)
+    return out[0], out[1]
+
+
+def _broadcast_error(x, u, f_ext, err):
+    """A ShapeError for batches of ``x``, ``u`` (and ``f_ext``) that do not broadcast."""
+    shapes = f"x {tuple(np.shape(x))}, u {tuple(np.shape(u))}"
+    if f_ext is not None:
+        shapes += f", f_ext {tuple(np.shape(f_ext))}"
+    return ShapeError(f"x and u must have matching batch shapes (one row per vehicle, or one shared vector), got "
+                      f"{shapes}: {err}", "u")
 
 
 @dataclass(frozen=True)

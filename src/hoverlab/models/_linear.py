@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import as_matrix
+from .._validate import ShapeError, as_matrix
 from ._base import Model, Signal
 
 
@@ -22,7 +22,7 @@ class LinearModel(Model):
         self.A = as_matrix("A", A)
         n = self.A.shape[0]
         if self.A.shape != (n, n):
-            raise ValueError(f"A must be square, got {self.A.shape}")
+            raise ShapeError(f"A must be square (n x n, n states), got {self.A.shape[0]}x{self.A.shape[1]}", "A")
         self.B = as_matrix("B", B, (n, np.asarray(B).shape[-1] if np.ndim(B) == 2 else 0), what=" (n x m)")
         m = self.B.shape[1]
         self.state = state or Signal(tuple(f"x{i}" for i in range(n)), ("?",) * n)

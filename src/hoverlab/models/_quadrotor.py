@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from . import _crazyflie as cf
 from ..engine._physics import quadrotor_rhs
-from ._base import Model, Signal, _stack
+from ._base import Model, Signal, _broadcast_error, _check_hover, _coerce_xu, _params_or_default, _stack
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class Quadrotor(Model):
                          ("m",) * 3 + ("m/s",) * 3 + ("rad",) * 3 + ("rad/s",) * 3)
 
     def __init__(self, params: QuadrotorParams | None = None, **kwargs):
-        self.params = params if params is not None else QuadrotorParams(**kwargs)
+        self.params = _params_or_default(self.name, params, QuadrotorParams, kwargs)
 
     @property
     def u_min(self):
@@ -121,11 +121,20 @@ class Quadrotor(Model):
                 p.torque_per_thrust * (f1 - f2 + f3 - f4))
 
     def f(self, x, u, f_ext=None):
+        try:
+            ok = x.shape[-1] == 13 and u.shape[-1] == 4
+        except (AttributeError, IndexError):
+            ok = False
+        if not ok:
+            x, u = _coerce_xu(self, x, u)
         p = self.params
-        fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
-        d = quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
-                          p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
-        return _stack(d)
+        try:
+            fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
+            d = quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
+                              p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
+            return _stack(d)
+        except ValueError as err:
+            raise _broadcast_error(x, u, f_ext, err) from None
 
     def project(self, x):
         q = x[..., 6:10]
@@ -134,6 +143,7 @@ class Quadrotor(Model):
         return x
 
     def equilibrium(self):
+        _check_hover(self.params, "rotor")
         h = np.asarray(self.params.hover_rotor_thrust, float)
         x = np.zeros(h.shape + (13,))
         x[..., 6] = 1.0

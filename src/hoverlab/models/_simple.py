@@ -8,7 +8,7 @@ import numpy as np
 
 from .._validate import positive
 from ..engine._physics import double_integrator_rhs, pendulum_rhs
-from ._base import Model, Signal, _stack
+from ._base import Model, Signal, _broadcast_error, _coerce_xu, _params_or_default, _stack
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class DoubleIntegrator(Model):
     velocity_mask = np.array([False, True])
 
     def __init__(self, params: DoubleIntegratorParams | None = None, **kwargs):
-        self.params = params if params is not None else DoubleIntegratorParams(**kwargs)
+        self.params = _params_or_default(self.name, params, DoubleIntegratorParams, kwargs)
 
     @property
     def u_min(self):
@@ -43,9 +43,18 @@ class DoubleIntegrator(Model):
         return np.array([self.params.u_limit])
 
     def f(self, x, u, f_ext=None):
-        d = double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
-                                  np.asarray(self.params.mass))
-        return _stack(d)
+        try:
+            ok = x.shape[-1] == 2 and u.shape[-1] == 1
+        except (AttributeError, IndexError):
+            ok = False
+        if not ok:
+            x, u = _coerce_xu(self, x, u)
+        try:
+            d = double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
+                                      np.asarray(self.params.mass))
+            return _stack(d)
+        except ValueError as err:
+            raise _broadcast_error(x, u, f_ext, err) from None
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)
@@ -86,7 +95,7 @@ class Pendulum(Model):
     velocity_mask = np.array([False, True])
 
     def __init__(self, params: PendulumParams | None = None, **kwargs):
-        self.params = params if params is not None else PendulumParams(**kwargs)
+        self.params = _params_or_default(self.name, params, PendulumParams, kwargs)
 
     @property
     def u_min(self):
@@ -97,10 +106,19 @@ class Pendulum(Model):
         return np.array([self.params.u_limit])
 
     def f(self, x, u, f_ext=None):
+        try:
+            ok = x.shape[-1] == 2 and u.shape[-1] == 1
+        except (AttributeError, IndexError):
+            ok = False
+        if not ok:
+            x, u = _coerce_xu(self, x, u)
         p = self.params
-        d = pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass, p.length,
-                         p.gravity, p.damping)
-        return _stack(d)
+        try:
+            d = pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass,
+                             p.length, p.gravity, p.damping)
+            return _stack(d)
+        except ValueError as err:
+            raise _broadcast_error(x, u, f_ext, err) from None
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)

@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, InputTypeError, ShapeError, as_array, callable_, describe, integer
 from ..analysis import linearize
 from ..control import PositionController, lqr
 from ..control._cascade import AttitudeController, Mixer
@@ -124,7 +124,22 @@ def evaluate(env, policy: Policy, initial_states=None, episodes: int = 10, seed:
     With ``initial_states`` each episode starts there (the certificate's fixed set); otherwise from
     seeds ``seed, seed + 1, ...``. The same call evaluates learned and baseline policies alike.
     """
-    starts = list(initial_states) if initial_states is not None else [None] * episodes
+    inner = getattr(env, "unwrapped", env)
+    if not (hasattr(env, "reset") and hasattr(env, "step") and (hasattr(inner, "task") or hasattr(inner, "optimum"))):
+        raise InputTypeError(f"env must be a hoverlab environment (gymnasium.make('hoverlab/...')), got {describe(env)}",
+                             "env")
+    callable_("policy", policy, "obs -> action")
+    seed = integer("seed", seed)
+    if initial_states is not None:
+        n_state = getattr(getattr(inner, "task", None), "n_err", None) or inner.observation_space.shape[0]
+        full = getattr(getattr(inner, "task", None), "nx", n_state)
+        starts = as_array("initial_states", initial_states)
+        if starts.ndim != 2 or starts.shape[1] not in (n_state, full) or len(starts) == 0:
+            raise ShapeError(f"initial_states must have shape (n, {n_state}) (one state per episode), got "
+                             f"{starts.shape}", "initial_states")
+        starts = list(starts)
+    else:
+        starts = [None] * integer("episodes", episodes, low=1)
     returns, costs, crashes = [], [], 0
     for i, x0 in enumerate(starts):
         obs, _ = env.reset(seed=seed + i, options=None if x0 is None else {"x0": x0})

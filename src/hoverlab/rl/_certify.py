@@ -83,6 +83,11 @@ def lq_env_for(policy, env_id: str | None = None) -> PlanarHoverLQEnv:
 def _check_policy(policy, env, action_level):
     n, m = env.observation_space.shape[0], env.action_space.shape[0]
     obs_dim, act_dim, declared = _spaces_of(policy)
+    if action_level is not None:
+        from ..engine import ActionLevel
+        from .._validate import choice
+
+        action_level = choice("action_level", action_level, ActionLevel)
     level = action_level or declared
     if level is not None and str(getattr(level, "value", level)) != "motors":
         raise HoverlabError(f"the certificate judges motor-level policies (rotor thrusts), as LQR acts there; this "

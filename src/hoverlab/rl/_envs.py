@@ -9,7 +9,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from .._validate import HoverlabError, positive
+from .._validate import HoverlabError, as_array, positive
 from ..engine import _layout as L
 from ._task import OBS_BOUND, PlanarTask, QuadTask, episode_steps
 from . import _task_kernels as K
@@ -85,7 +85,7 @@ class HoverEnv(gym.Env):
         if task.randomization is not None and options.get("randomize", True):
             task.sample_vehicles(self.np_random)
         if "x0" in options:
-            x = np.asarray(options["x0"], float).reshape(1, -1)
+            x = as_array("options['x0']", options["x0"], finite=False).reshape(1, -1)
             if x.shape[1] not in (task.nx, task.n_err) or not np.all(np.isfinite(x)):
                 raise ValueError(f"options['x0'] must be {task.nx} (or {task.n_err}, the error state) finite numbers "
                                  f"({', '.join(task.state_names)}), got {options['x0']}")
@@ -102,7 +102,9 @@ class HoverEnv(gym.Env):
         # one compiled call does the work; the Python around it is kept to the few lines Gymnasium needs
         if self._ended:
             raise gym.error.ResetNeeded("the episode has ended (or never started): call reset() before step()")
-        a = np.asarray(action, dtype=np.float64)
+        a = action if type(action) is np.ndarray and action.dtype.kind == "f" else as_array(
+            "action", action, finite=False, what=f" (normalized, shape {self._ashape})")
+        a = np.asarray(a, dtype=np.float64)
         if a.shape != self._ashape:
             raise ValueError(f"action must have shape {self._ashape} (normalized to [-1, 1]), got {a.shape}")
         task = self.task

@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, InputTypeError, describe
 
 
 class LinearPolicy:
@@ -63,14 +63,21 @@ def load_policy(path, env=None):
     ``env``'s observation and action spaces (unchecked when ``env`` is None, e.g. for :func:`certify` to pick
     the env from the policy's own spaces). The policy carries the ``action_level`` it was trained at when the
     file records it."""
+    if not isinstance(path, (str, pathlib.PurePath)):
+        raise InputTypeError(f"path must be a file path (.npz or .zip), got {describe(path)}", "path")
     path = pathlib.Path(path)
     if not path.exists():
-        raise HoverlabError(f"no policy file at {path}")
+        raise HoverlabError(f"no policy file at {path}", "path")
     obs_shape = env.observation_space.shape if env is not None else None
     act_shape = env.action_space.shape if env is not None else None
     if path.suffix == ".npz":
-        data = np.load(path)
-        if "W" not in data:
+        try:
+            data = np.load(path, allow_pickle=False)
+            names = set(data.files)
+        except (ValueError, OSError, EOFError) as exc:  # not a zip of arrays, or arrays stored as pickles
+            raise HoverlabError(f"path {path} is not a valid .npz policy file (a zip of numeric arrays): "
+                                f"{type(exc).__name__}", "path") from None
+        if "W" not in names:
             raise HoverlabError(f"{path} is not a hoverlab linear policy (no array 'W')")
         level = str(data["action_level"]) if "action_level" in data else None
         policy = LinearPolicy(data["W"], data["b"] if "b" in data else None, action_level=level)

@@ -6,12 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, as_array, scalar
 
 
 def _check_range(name, r):
-    lo, hi = r
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+    arr = as_array(name, r, what=" (a range (low, high) of scale factors)")
+    if arr.shape != (2,):
+        raise HoverlabError(f"{name} must be a range (low, high) of positive scale factors, got {r!r}", name)
+    lo, hi = arr
+    if not (0 < lo <= hi):
         raise HoverlabError(f"{name} must be a range (low, high) of positive scale factors with low <= high, "
                             f"got {r}")
 
@@ -33,6 +36,7 @@ class DomainRandomization:
     def __post_init__(self):
         for name in ("mass", "inertia", "arm", "motor"):
             _check_range(name, getattr(self, name))
+        scalar("wind", self.wind, unit="N", low=0.0)
         if not np.isfinite(self.wind) or self.wind < 0:
             raise HoverlabError(f"wind must be a force std >= 0 (N), got {self.wind}")
 

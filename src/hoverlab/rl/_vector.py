@@ -7,7 +7,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .._validate import HoverlabError
+from .._validate import HoverlabError, ShapeError, as_array, describe
 from ..engine._levels import LEVEL_CODE
 from . import _task_kernels as K
 from ._envs import circle
@@ -83,7 +83,7 @@ class HoverVectorEnv(VectorEnv):
         elif task.randomization is not None:
             task.sample_vehicles(rng)
         if "x0" in options:
-            x0 = np.asarray(options["x0"], float)
+            x0 = as_array("options['x0']", options["x0"], finite=False)
             if x0.ndim != 2 or x0.shape[0] != self.num_envs or x0.shape[1] not in (task.nx, task.n_err) \
                     or not np.all(np.isfinite(x0)):
                 raise ValueError(f"options['x0'] must be finite, of shape ({self.num_envs}, {task.nx}) or "
@@ -127,21 +127,32 @@ class HoverVectorEnv(VectorEnv):
                              f"motor, got {vehicles!r}")
         factors = {}
         for k in ("mass", "inertia", "arm", "motor"):
-            v = np.broadcast_to(np.asarray(vehicles.get(k, 1.0), float), (n,))
-            if not np.all(np.isfinite(v) & (v > 0)):
-                raise ValueError(f"options['vehicles'][{k!r}] must be positive finite scale factors, got {v}")
+            name = f"options['vehicles'][{k!r}]"
+            v = as_array(name, vehicles.get(k, 1.0))
+            if v.ndim > 1 or (v.ndim == 1 and v.shape[0] not in (1, n)):
+                raise ShapeError(f"{name} must be a scalar or {n} scale factors (one per sub-environment), got shape "
+                                 f"{v.shape}", name)
+            v = np.broadcast_to(v, (n,))
+            if not np.all(v > 0):
+                raise HoverlabError(f"{name} must be positive scale factors, got {describe(v)}", name)
             factors[k] = v
-        w = np.zeros((n, task.wind_dim)) if wind is None else np.broadcast_to(np.asarray(wind, float),
-                                                                               (n, task.wind_dim))
-        if not np.all(np.isfinite(w)):
-            raise ValueError(f"options['wind'] must be finite forces (N), shape ({n}, {task.wind_dim})")
+        if wind is None:
+            w = np.zeros((n, task.wind_dim))
+        else:
+            w = as_array("options['wind']", wind)
+            if w.shape not in ((task.wind_dim,), (n, task.wind_dim)):
+                raise ShapeError(f"options['wind'] must have shape ({n}, {task.wind_dim}) or ({task.wind_dim},) (N), "
+                                 f"got {w.shape}", "options['wind']")
+            w = np.broadcast_to(w, (n, task.wind_dim))
         task.set_vehicles(wind=w, **factors)
 
     def step(self, actions):
         if self.steps is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         task = self.task
-        a = np.asarray(actions, dtype=np.float64)
+        a = actions if type(actions) is np.ndarray and actions.dtype.kind == "f" else as_array(
+            "actions", actions, finite=False, what=f" (shape ({self.num_envs}, {task.action_dim}))")
+        a = np.asarray(a, dtype=np.float64)
         if a.shape != (self.num_envs, task.action_dim):
             raise ValueError(f"actions must have shape ({self.num_envs}, {task.action_dim}), got {a.shape}")
         if not np.all(np.isfinite(a)):

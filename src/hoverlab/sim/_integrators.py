@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 import scipy.linalg
 
-from .._validate import as_matrix, choice, positive
+from .._validate import ShapeError, as_matrix, choice, positive
 
 
 from ..engine._integrate import Method  # noqa: E402  (one enum for the engine and the simulators)
@@ -45,7 +45,9 @@ def c2d(A, B, dt: float) -> tuple[np.ndarray, np.ndarray]:
     n = A.shape[0]
     B = as_matrix("B", B)
     if A.shape != (n, n) or B.shape[0] != n:
-        raise ValueError(f"A must be square and B must have {A.shape[0]} rows, got A {A.shape}, B {B.shape}")
+        name = "A" if A.shape != (n, n) else "B"
+        raise ShapeError(f"A must be square and B must have {A.shape[0]} rows (n x n and n x m), got A "
+                         f"{A.shape[0]}x{A.shape[1]}, B {B.shape[0]}x{B.shape[1]}", name)
     positive("dt", dt, unit="s")
     m = B.shape[1]
     block = np.zeros((n + m, n + m))

@@ -58,6 +58,29 @@ MAX_WORK = 200_000_000
 MAX_BYTES = 4 * 2**30
 
 
+def _check_dt_le_T(dt, T) -> None:
+    """A fixed step longer than the whole run would step past ``T``."""
+    if float(dt) > float(T):
+        raise HoverlabError(f"dt = {float(dt):g} s must be <= T = {float(T):g} s (one step would run past T)", "dt")
+
+
+def _check_force(model, w, x, from_callable: bool) -> None:
+    """``f_ext`` (its first value, for a function) must have one entry per external-force component."""
+    n = {"planar_quadrotor": 2, "quadrotor": 3, "double_integrator": 1, "pendulum": 1}.get(model.name)
+    if n is None:  # a model that ignores f_ext, or one we do not know
+        return
+    comps = {2: "Fy, Fz", 3: "Fx, Fy, Fz"}.get(n, "F" if model.name == "double_integrator" else "tau")
+    got = np.shape(w)
+    if len(got) == 0 or got[-1] != n:
+        src = " (its first returned value)" if from_callable else ""
+        raise ShapeError(f"f_ext must have {n} entries ({comps}, N){src}, got shape {got}", "f_ext")
+    try:
+        np.broadcast_shapes(got[:-1], x.shape[:-1])
+    except ValueError:
+        raise ShapeError(f"f_ext must have one force per vehicle of x0 (batch {x.shape[:-1]}), got shape {got}",
+                         "f_ext") from None
+
+
 def time_grid(T: float, dt: float, t0: float = 0.0) -> np.ndarray:
     """``t0 + k*dt`` for k = 0..K with ``K*dt`` the first multiple of dt reaching ``T`` (no float drift)."""
     dt = scalar("dt", dt, unit="s", low=0.0, low_open=True)
@@ -128,6 +151,7 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
     method = choice("method", method, Method)
     x = model.check_state(x0).astype(float).copy()
     t = time_grid(T, dt)
+    _check_dt_le_T(dt, T)
     divergence_bound = scalar("divergence_bound", divergence_bound, low=0.0, low_open=True, allow_inf=True)
     _check_work(len(t) - 1, int(np.prod(x.shape[:-1])), model.nx, max_steps)
     hold = 1
@@ -142,6 +166,8 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
     ctrl = _as_controller(controller, "controller", model.nu, "u(t, x)")
     force = None if f_ext is None else (f_ext if callable(f_ext) else
                                         (lambda t, x, w=as_array("f_ext", f_ext, what=" (N)"): w))
+    if force is not None and not callable(f_ext):
+        _check_force(model, force(t[0], x), x, False)
     if check_stability and hold == 1:
         _check_closed_loop(model, controller, ctrl, x, dt, method, clip)
     xs = np.empty((len(t),) + x.shape)
@@ -164,6 +190,8 @@ def simulate(model: Model, x0, controller=None, T: float = 1.0, dt: float = 1e-3
                 raise ShapeError(f"controller must return inputs of shape {x.shape[:-1] + (model.nu,)} (one per "
                                  f"vehicle of x0), got {u.shape}", "controller") from None
         w = None if force is None else np.asarray(force(t[k], x), float)
+        if k == 0 and w is not None and callable(f_ext):
+            _check_force(model, w, x, True)
         if w is not None and not np.all(np.isfinite(w)):
             raise DivergenceError(f"f_ext returned a non-finite force {w} at t = {t[k]:.4g} s", t[k], x)
         x_next = plant_step(model, x, u, w, dt, method)  # the engine's compiled step for the quadrotors

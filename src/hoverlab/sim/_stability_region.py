@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import HoverlabError, ShapeError, as_array, as_matrix, choice, positive
+from .._validate import HoverlabError, ShapeError, as_array, as_matrix, choice, positive, scalar
 from ._integrators import Method, stability_polynomial, step_matrix
 
 
@@ -124,6 +124,7 @@ def check_step_stability(A_closed, dt: float, method: Method | str = "rk4", velo
     """
     method = choice("method", method, Method)
     positive("dt", dt, unit="s")
+    tol = scalar("tol", tol, low=0.0)
     if np.ndim(A_closed) == 3:
         A = as_array("A_closed", A_closed)
     else:

@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 
 from .._block import Block
-from .._validate import HoverlabError, as_matrix, as_vector, callable_, choice, describe, scalar
+from .._validate import HoverlabError, as_array, as_matrix, as_vector, callable_, choice, describe, scalar
 from ..control import Actuator, AttitudeController, LQRHover, Mixer, PositionController
 from ..models import Model, PlanarQuadrotor, Quadrotor
 from ..sensing import PerfectEstimator
@@ -74,6 +74,17 @@ def flight_stack(plant: Model, nominal: Model | None = None, *, waypoints=None, 
     for name, gains in (("position_gains", position_gains), ("attitude_gains", attitude_gains)):
         if gains is not None and not isinstance(gains, dict):
             raise HoverlabError(f"{name} must be a dict of keyword arguments, got {describe(gains)}", name)
+        if gains is not None:
+            import inspect
+
+            cls = PositionController if name == "position_gains" else AttitudeController
+            valid = [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "model", "rate_hz")]
+            unknown = sorted(str(k) for k in gains if k not in valid)
+            if unknown:
+                raise HoverlabError(f"unknown {name} keys {unknown}; expected some of {', '.join(valid)}", name)
+            for key, value in gains.items():
+                if value is not None:
+                    as_array(f"{name}[{key!r}]", value)
     if waypoints is not None:
         try:
             schedule = list(waypoints)

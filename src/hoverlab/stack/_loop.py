@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validate import DivergenceError, HoverlabError, choice, positive
+from .._validate import DivergenceError, HoverlabError, InputTypeError, choice, describe, positive, scalar
+from ..sim._simulate import MAX_WORK
 from ..models import Model
 from ..engine._plant import plant_step
 from ..sim import Method, step
@@ -88,6 +89,17 @@ def tilt(model: Model, x: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(1 - 2 * (qx * qx + qy * qy), -1.0, 1.0))
 
 
+def _rng(seed) -> np.random.Generator:
+    """``seed`` as a Generator: an int, a Generator or None (fresh entropy)."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
+        raise InputTypeError(f"seed must be an int, a numpy Generator or None, got {describe(seed)}", "seed")
+    if seed is not None and seed < 0:
+        raise HoverlabError(f"seed must be >= 0, got {seed}", "seed")
+    return np.random.default_rng(seed)
+
+
 class FlightLoop:
     """Runs a plant at ``plant_rate_hz`` and each block at its own rate, which must divide it.
 
@@ -100,8 +112,15 @@ class FlightLoop:
 
     def __init__(self, plant: Model, blocks: list[Block], plant_rate_hz: float = 1000.0,
                  method: Method | str = "rk4", divergence_bound: float = 1e4, max_tilt: float | None = None):
-        self.plant = plant
+        if isinstance(blocks, Block) or isinstance(blocks, (str, bytes)) or not hasattr(blocks, "__iter__"):
+            raise InputTypeError(f"blocks must be a list of flight-loop blocks, got {type(blocks).__name__} "
+                                 f"{describe(blocks)}", "blocks")
         self.blocks = list(blocks)
+        for i, b in enumerate(self.blocks):
+            if not all(hasattr(b, a) for a in ("name", "rate_hz", "update", "reset")):
+                raise InputTypeError(f"blocks must be a list of flight-loop blocks (hoverlab Block), got "
+                                     f"{describe(b)} at index {i}", "blocks")
+        self.plant = plant
         self.plant_rate_hz = positive("plant_rate_hz", plant_rate_hz, unit="Hz")
         self.dt = 1.0 / plant_rate_hz
         self.method = choice("method", method, Method)
@@ -133,7 +152,7 @@ class FlightLoop:
 
     def start(self, x0, seed: int | np.random.Generator | None = 0, log: bool = True) -> dict:
         """Reset every block and put the plant at ``x0``; returns the bus. Use :meth:`advance` to step."""
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        rng = _rng(seed)
         x = self.plant.check_state(x0).astype(float).copy()
         _, u_eq = self.plant.equilibrium()
         try:
@@ -187,8 +206,15 @@ class FlightLoop:
 
     def run(self, x0, T: float, seed: int | np.random.Generator | None = 0) -> FlightLog:
         """Fly from ``x0`` (``(nx,)`` or ``(N, nx)``) for ``T`` seconds; returns the :class:`FlightLog`."""
-        positive("T", T, unit="s")
+        T = scalar("T", T, unit="s", low=0.0, low_open=True)
+        _rng(seed)  # checked before any work
+        steps = int(np.ceil(T / self.dt - 1e-9))
+        batch = int(np.prod(np.shape(self.plant.check_state(x0))[:-1]))
+        if steps * batch > MAX_WORK:
+            per = f" x {batch} vehicles" if batch > 1 else ""
+            raise HoverlabError(f"T = {T:g} s is {steps:.3g} plant steps{per} at {self.plant_rate_hz:g} Hz, over the "
+                                f"limit of {MAX_WORK:.3g}; shorten T", "T")
         self.start(x0, seed)
-        self.advance(int(np.ceil(T / self.dt - 1e-9)))
+        self.advance(steps)
         self.log.record("x", self.k * self.dt, self.bus["x"], self.plant.state.names, self.plant.state.units)
         return self.log
