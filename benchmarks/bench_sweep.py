@@ -35,9 +35,12 @@ def _timed(spec, executor) -> float:
 
 
 def main(quick: bool = False):
+    from hoverlab.engine import set_num_threads
+
+    set_num_threads(1)  # the 1-worker baseline is one core, like each pool or Ray worker (NUMBA_NUM_THREADS=1 there)
     repeats = 1 if quick else 3
-    chunk = 500 if quick else 1000
-    n_chunks = 4 if quick else 12
+    chunk = 1000 if quick else 4000  # about 1 s of work per chunk on one core
+    n_chunks = 4 if quick else 8
     spec = SweepSpec(policy="lqr", baseline=None, episodes=chunk * n_chunks, chunk_size=chunk,
                      scenarios={"mass": {"uniform": [0.8, 1.2]}, "wind_y": {"normal": [0.0, 0.01]}})
     t0 = time.perf_counter()

@@ -88,6 +88,11 @@ def kernel_loop():
     return numba.prange if numba is not None else range
 
 
+def threads() -> int:
+    """Threads the parallel kernels would use (1 without Numba): with 1 the serial kernels run instead."""
+    return numba.get_num_threads() if ENABLED else 1
+
+
 def set_num_threads(n: int) -> None:
     """Threads for the parallel kernels (Numba only)."""
     if ENABLED:

@@ -19,7 +19,7 @@ from ._integrate import planar_step, quadrotor_step
 import sys
 
 from . import _inner, _integrate, _mathfn, _physics
-from ._jit import ENABLED, kernel, kernel_loop, twins
+from ._jit import ENABLED, kernel, kernel_loop, threads, twins
 
 _prange = kernel_loop()
 
@@ -199,7 +199,7 @@ PARALLEL_MIN = 512
 def planar_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     """All planar vehicles of ``B`` one policy step (compiled loop, or one broadcast NumPy call)."""
     if ENABLED:
-        fn = _PARALLEL["_planar_batch"] if B.shape[1] >= PARALLEL_MIN else COMPILED["_planar_batch"]
+        fn = _PARALLEL["_planar_batch"] if B.shape[1] >= PARALLEL_MIN and threads() > 1 else COMPILED["_planar_batch"]
         fn(B, G, T, level, n_sub, att_every, pos_every, method, dt)
     else:
         planar_vehicle_step(B, G, T, slice(None), level, n_sub, att_every, pos_every, method, dt)
@@ -208,7 +208,7 @@ def planar_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
 def quad_batch_step(B, G, T, level, n_sub, att_every, pos_every, method, dt):
     """All 3D vehicles of ``B`` one policy step."""
     if ENABLED:
-        fn = _PARALLEL["_quad_batch"] if B.shape[1] >= PARALLEL_MIN else COMPILED["_quad_batch"]
+        fn = _PARALLEL["_quad_batch"] if B.shape[1] >= PARALLEL_MIN and threads() > 1 else COMPILED["_quad_batch"]
         fn(B, G, T, level, n_sub, att_every, pos_every, method, dt)
     else:
         quad_vehicle_step(B, G, T, slice(None), level, n_sub, att_every, pos_every, method, dt)

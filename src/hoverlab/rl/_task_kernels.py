@@ -12,7 +12,7 @@ import numpy as np
 
 from ..engine import _layout as L
 from ..engine._inner import quat_to_rotvec, wrap_angle
-from ..engine._jit import ENABLED, kernel, kernel_loop, twins
+from ..engine._jit import ENABLED, kernel, kernel_loop, threads, twins
 from ..engine import _kernels as _engine_kernels
 from ..engine._kernels import planar_vehicle_step, quad_vehicle_step
 
@@ -124,7 +124,7 @@ PARALLEL_MIN = 512
 
 
 def _kernel(name, n):
-    return _PARALLEL[name] if n >= PARALLEL_MIN else COMPILED[name]
+    return _PARALLEL[name] if n >= PARALLEL_MIN and threads() > 1 else COMPILED[name]
 
 
 def step_all(planar, B, G, T, O, C, level, n_sub, att_every, pos_every, method, dt, xinv, track, limit):

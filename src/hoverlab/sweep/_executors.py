@@ -16,7 +16,8 @@ from typing import Callable, Iterable, Iterator
 from .._validate import HoverlabError
 
 #: single-threaded BLAS in the workers: the batch is the parallelism, and it keeps results bitwise equal
-_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+               "NUMBA_NUM_THREADS": "1"}  # one core per worker: the engine's kernels run serial inside a chunk
 
 
 def _ignore_sigint():  # Ctrl-C is the parent's to handle; workers are stopped by it
@@ -98,7 +99,8 @@ class RayExecutor:
             kw = {"address": self.address} if self.address else {"num_cpus": self.num_cpus}
             ray.init(**kw, include_dashboard=False, logging_level="warning")  # Ray sets OMP_NUM_THREADS=1 per task
         try:
-            task = ray.remote(num_cpus=1, max_retries=self.max_retries)(fn)
+            task = ray.remote(num_cpus=1, max_retries=self.max_retries,
+                              runtime_env={"env_vars": dict(_WORKER_ENV)})(fn)
             refs = [ray.put(s) for s in shared]
             todo = list(items)[::-1]
             window = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))  # keep every CPU busy, memory bounded
