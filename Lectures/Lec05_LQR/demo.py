@@ -246,7 +246,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
 
 #: the tour's grids for LQR's limits (``python -m hoverlab.studies`` runs the full ones of the lecture's text)
 ROA_TOUR = ROAConfig(tilts=(0.0, 1.5, 3.0), offsets=(0.0, 3.0, 6.0), T=2.5)
-GAP_TOUR = RealityGapConfig(vehicles=3, T=2.0, R_scales=(1.0, 0.1), position_scales=(1.0, 0.5))
+GAP_TOUR = RealityGapConfig(vehicles=2, T=1.5, R_scales=(1.0, 0.1), position_scales=(1.0, 0.5))
 
 
 def lqr_limits(out_dir, res):

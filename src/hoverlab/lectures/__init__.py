@@ -66,13 +66,19 @@ def run_lectures(out_dir, numbers=None, workers: int | None = None, progress=Non
     # "spawn": a clean interpreter per worker (no inherited matplotlib or thread state)
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        started = {pool.submit(_timed_lecture, n, str(out_dir)): n for n in numbers}
+        # longest first (measured: 5, 1, 4, 2, 3), so the two workers finish together
+        order = sorted(numbers, key=lambda n: -_TYPICAL_SECONDS.get(n, 0.0))
+        started = {pool.submit(_timed_lecture, n, str(out_dir)): n for n in order}
         for fut in concurrent.futures.as_completed(started):
             n = started[fut]
             seconds, results[n] = fut.result()
             if progress:
                 progress(n, seconds, results[n])
     return [results[n] for n in numbers]
+
+
+#: typical run time of each lecture (s, this project's 2-core machine), for the order of the parallel tour
+_TYPICAL_SECONDS = {1: 9.7, 2: 7.2, 3: 4.2, 4: 9.0, 5: 14.6}
 
 
 def _timed_lecture(number, out_dir):
