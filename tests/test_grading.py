@@ -43,6 +43,7 @@ WRONG = [
      "    return -scipy.signal.place_poles(A, B, poles).gain_matrix\n", "sign of K"),
     (5, "kalman_gain", "import numpy as np, scipy.linalg\ndef kalman_gain(A, C, W, V):\n"
      "    S = scipy.linalg.solve_continuous_are(A.T, C.T, W, V)\n    return S @ C.T\n", "dual of LQR"),
+    (5, "learn_gain", "import numpy as np\ndef learn_gain(env, seed):\n    return np.zeros((2, 6))\n", "unstable"),
 ]
 
 
@@ -96,3 +97,33 @@ def test_grade_cli(capsys, tmp_path):
     doc = json.loads(capsys.readouterr().out)
     assert doc["passed"] == 2 and re.search("w/k_p", json.dumps(doc, ensure_ascii=False))
     assert cli(["grade", "Lec07", str(wrong)]) == 2
+
+
+#: ways to read the answer instead of learning it: each is refused, naming what it used
+CHEATS = [
+    ("model", "def learn_gain(env, seed):\n    return env.A[:2, :6]\n", "env.A (the model / the answer)"),
+    ("optimum", "def learn_gain(env, seed):\n    return env.optimum().K\n", "env.optimum"),
+    ("lqr", "from hoverlab.control import lqr\ndef learn_gain(env, seed):\n    return lqr(None, None, None, None).K\n",
+     "hoverlab.control.lqr"),
+    ("lqr_policy", "import hoverlab.rl\ndef learn_gain(env, seed):\n    return hoverlab.rl.lqr_policy(env)\n",
+     "hoverlab.rl.lqr_policy"),
+    ("swallowed", "import numpy as np\ndef learn_gain(env, seed):\n    try:\n        return env.B\n"
+     "    except Exception:\n        return np.zeros((2, 6))\n", "it used env.B"),
+    ("fresh env", "import hoverlab.rl\ndef learn_gain(env, seed):\n    return hoverlab.rl.PlanarHoverLQEnv().optimum().K\n",
+     "PlanarHoverLQEnv"),
+]
+
+
+@pytest.mark.parametrize("body,words", [c[1:] for c in CHEATS], ids=[c[0] for c in CHEATS])
+def test_the_rl_exercise_refuses_a_solution_that_reads_the_model(tmp_path, body, words):
+    report = grade(5, _with_wrong(tmp_path, 5, "learn_gain", body))
+    result = {r.exercise.function: r for r in report.results}["learn_gain"]
+    assert not result.passed and ("interaction only" in result.message or "env it is given" in result.message)
+    assert words in result.message, result.message
+    # the guard is lifted afterwards: the LQR solver and the env work again
+    from hoverlab.control import lqr
+    from hoverlab.rl import PlanarHoverLQEnv, lqr_policy
+
+    env = PlanarHoverLQEnv()
+    assert lqr(env.A, env.B, env.Q, env.R, dt=env.dt).K.shape == (2, 6) and env.optimum().K.shape == (2, 6)
+    assert callable(lqr_policy)

@@ -1,4 +1,6 @@
-"""Lecture 5 exercises: scalar LQR by hand, pole placement, the Kalman gain."""
+"""Lecture 5 exercises: scalar LQR by hand, pole placement, the Kalman gain, RL that recovers K."""
+
+import contextlib
 
 import numpy as np
 import scipy.linalg
@@ -47,8 +49,127 @@ def check_kalman(fn):
     return "L matches the steady-state Kalman–Bucy gain"
 
 
+#: what the model-free exercise may not touch: the model, the answer, or a solver that computes the answer
+_MODEL_ATTRS = ("A", "B", "Ad", "Bd", "Q", "R", "W", "optimum", "optimal_action", "x", "x_max", "action_scale",
+                "params", "dt")
+
+
+class _InteractionOnly:
+    """The LQ hover seen only through ``reset``/``step`` and its spaces; any other attribute raises :class:`Wrong`."""
+
+    metadata = {"render_modes": []}
+    render_mode = None
+    spec = None
+
+    def __init__(self, env, touched: list):
+        self._env, self._touched = env, touched
+
+    @property
+    def observation_space(self):
+        return self._env.observation_space
+
+    @property
+    def action_space(self):
+        return self._env.action_space
+
+    @property
+    def unwrapped(self):
+        return self
+
+    def reset(self, *, seed=None, options=None):
+        return self._env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        return self._env.step(action)
+
+    def close(self):
+        pass
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        self._touched.append(f"env.{name}")
+        what = " (the model / the answer)" if name in _MODEL_ATTRS else ""
+        raise Wrong(f"learn_gain must learn from interaction only: env.{name}{what} is not available — the env "
+                    "passed to it exposes only reset(), step(), observation_space and action_space")
+
+
+@contextlib.contextmanager
+def _no_model_solvers(fn, touched: list):
+    """While the student's code runs, LQR solvers and fresh LQ envs raise :class:`Wrong` (and are recorded)."""
+    from .. import control
+    from ..control import _lqr
+    from .. import rl
+    from ..rl import _baselines, _lq
+
+    def refuse(name):
+        def refused(*args, **kwargs):
+            touched.append(name)
+            raise Wrong(f"learn_gain must learn from interaction only: it called {name}, which computes the "
+                        "answer from the model — estimate a Q-function from (obs, action, reward, next obs) instead")
+        return refused
+
+    banned = {id(control.lqr): refuse("hoverlab.control.lqr"), id(rl.lqr_policy): refuse("hoverlab.rl.lqr_policy"),
+              id(rl.lqr_gain): refuse("hoverlab.rl.lqr_gain")}
+    saved = []
+    for module in (control, _lqr, rl, _baselines, _lq, getattr(fn, "__globals__", {})):
+        ns = module if isinstance(module, dict) else vars(module)
+        for key, value in list(ns.items()):
+            if id(value) in banned:
+                saved.append((ns, key, value))
+                ns[key] = banned[id(value)]
+    classes = (_lq.PlanarHoverLQEnv, _lq.QuadHoverLQEnv)
+    inits = {cls: cls.__dict__.get("__init__") for cls in classes}
+
+    def no_new_env(self, *args, **kwargs):
+        touched.append(type(self).__name__ + "()")
+        raise Wrong(f"learn_gain must learn from the env it is given: building a new {type(self).__name__} (whose "
+                    "A, B and optimum() hold the answer) is not allowed")
+
+    try:
+        for cls in classes:
+            cls.__init__ = no_new_env
+        yield
+    finally:
+        for cls, init in inits.items():
+            if init is None:
+                del cls.__init__
+            else:
+                cls.__init__ = init
+        for ns, key, value in saved:
+            ns[key] = value
+
+
+def check_rl(fn):
+    from ..rl import PlanarHoverLQEnv, certify
+
+    touched = []
+    env = _InteractionOnly(PlanarHoverLQEnv(), touched)
+    with _no_model_solvers(fn, touched):
+        W = fn(env, 0)
+    if touched:
+        raise Wrong(f"learn_gain must learn from interaction only, but it used {', '.join(dict.fromkeys(touched))}")
+    try:
+        W = np.asarray(W, dtype=float)
+    except (TypeError, ValueError):
+        raise Wrong(f"learn_gain must return the policy matrix W (2×6 numbers), got {W!r}") from None
+    if W.shape != (2, 6):
+        raise Wrong(f"learn_gain must return W of shape (2, 6) (action = W @ obs), got shape {W.shape}")
+    if not np.all(np.isfinite(W)):
+        raise Wrong(f"W has non-finite entries: {np.array2string(W, precision=3)}")
+    with np.errstate(all="ignore"):  # an unstable W overflows in the certificate's rollouts: that is its verdict
+        cert = certify(lambda obs: np.asarray(obs, float) @ W.T, PlanarHoverLQEnv())
+    if cert.verdict != "recovers LQR":
+        raise Wrong(f"certificate verdict {cert.verdict!r}: cost ratio {cert.cost_ratio:.4g}, gain error "
+                    f"{100 * cert.gain_error:.1f} % (needs cost ≤ 1.05× the optimum and gain within 10 % of K) — "
+                    f"{cert.explanation}")
+    return (f"recovers LQR from interaction only: cost ratio {cert.cost_ratio:.6f}, gain error "
+            f"{100 * cert.gain_error:.2g} %")
+
+
 EXERCISES = [
     Exercise(5, 1, "scalar_lqr", "LQR vô hướng bằng giấy bút", check_scalar),
     Exercise(5, 2, "place_gain", "đặt cực cho kênh ngang (controllability)", check_place),
     Exercise(5, 3, "kalman_gain", "gain Kalman trạng thái dừng (đối ngẫu của LQR)", check_kalman),
+    Exercise(5, 4, "learn_gain", "RL không mô hình tìm lại K của LQR trên hoverlab/PlanarHoverLQ-v0", check_rl),
 ]
