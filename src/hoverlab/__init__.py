@@ -8,7 +8,7 @@ The package follows the Sense-Think-Act loop of Lecture 1: ``models`` (the plant
 
 from ._validate import DivergenceError as DivergenceError, HoverlabError as HoverlabError, ShapeError as ShapeError
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 # Register the Gymnasium ids (cheap: the environments are imported only when one is made).
 from ._registry import register_all as _register_all  # noqa: E402
