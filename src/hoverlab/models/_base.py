@@ -132,6 +132,23 @@ class Model:
 
     # -- dynamics -------------------------------------------------------------------------
     def f(self, x: np.ndarray, u: np.ndarray, f_ext: np.ndarray | None = None) -> np.ndarray:
+        """``x_dot`` (..., nx) for states ``x`` (..., nx), inputs ``u`` (..., nu) and an external force ``f_ext``.
+
+        The shape check is one comparison on the hot path; anything else (sequences, strings, wrong sizes,
+        batches that do not broadcast) takes the slow path and gets an error naming ``x`` or ``u``."""
+        try:
+            ok = x.shape[-1] == len(self.state) and u.shape[-1] == len(self.input)
+        except (AttributeError, IndexError):
+            ok = False
+        if not ok:
+            x, u = _coerce_xu(self, x, u)
+        try:
+            return _stack(self._derivatives(x, u, f_ext))
+        except ValueError as err:
+            raise _broadcast_error(x, u, f_ext, err) from None
+
+    def _derivatives(self, x, u, f_ext):
+        """The entries of ``x_dot`` as a tuple (subclasses; ``x``, ``u`` already checked)."""
         raise NotImplementedError
 
     def project(self, x: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from . import _crazyflie as cf
 from ..engine._physics import planar_rhs
-from ._base import Model, Signal, _broadcast_error, _check_hover, _coerce_xu, _params_or_default, _stack
+from ._base import Model, Signal, _check_hover, _params_or_default
 
 
 @dataclass(frozen=True)
@@ -96,21 +96,11 @@ class PlanarQuadrotor(Model):
         # shape (2,), or (N, 2) when the parameters are batched
         return np.asarray(self.params.rotor_thrust_max, float)[..., None] * np.ones(2)
 
-    def f(self, x, u, f_ext=None):
-        try:
-            ok = x.shape[-1] == 6 and u.shape[-1] == 2
-        except (AttributeError, IndexError):
-            ok = False
-        if not ok:
-            x, u = _coerce_xu(self, x, u)
+    def _derivatives(self, x, u, f_ext):
         p = self.params
-        try:
-            fy, fz = (0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1])
-            d = planar_rhs(x[..., 2], x[..., 3], x[..., 4], x[..., 5], u[..., 0], u[..., 1], fy, fz, p.mass,
-                           p.inertia, p.arm, p.gravity)
-            return _stack(d)
-        except ValueError as err:
-            raise _broadcast_error(x, u, f_ext, err) from None
+        fy, fz = (0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1])
+        return planar_rhs(x[..., 2], x[..., 3], x[..., 4], x[..., 5], u[..., 0], u[..., 1], fy, fz, p.mass,
+                          p.inertia, p.arm, p.gravity)
 
     def equilibrium(self):
         _check_hover(self.params, "rotor")

@@ -9,7 +9,7 @@ import numpy as np
 from .._validate import positive
 from . import _crazyflie as cf
 from ..engine._physics import quadrotor_rhs
-from ._base import Model, Signal, _broadcast_error, _check_hover, _coerce_xu, _params_or_default, _stack
+from ._base import Model, Signal, _check_hover, _params_or_default
 
 
 @dataclass(frozen=True)
@@ -120,21 +120,11 @@ class Quadrotor(Model):
         return (f1 + f2 + f3 + f4, a * (-f1 - f2 + f3 + f4), a * (-f1 + f2 + f3 - f4),
                 p.torque_per_thrust * (f1 - f2 + f3 - f4))
 
-    def f(self, x, u, f_ext=None):
-        try:
-            ok = x.shape[-1] == 13 and u.shape[-1] == 4
-        except (AttributeError, IndexError):
-            ok = False
-        if not ok:
-            x, u = _coerce_xu(self, x, u)
+    def _derivatives(self, x, u, f_ext):
         p = self.params
-        try:
-            fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
-            d = quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
-                              p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
-            return _stack(d)
-        except ValueError as err:
-            raise _broadcast_error(x, u, f_ext, err) from None
+        fx, fy, fz = (0.0, 0.0, 0.0) if f_ext is None else (f_ext[..., 0], f_ext[..., 1], f_ext[..., 2])
+        return quadrotor_rhs(*(x[..., k] for k in range(3, 13)), *(u[..., k] for k in range(4)), fx, fy, fz,
+                             p.mass, p.ixx, p.iyy, p.izz, p.arm, p.torque_per_thrust, p.gravity)
 
     def project(self, x):
         q = x[..., 6:10]
@@ -176,7 +166,7 @@ def quat_multiply(a, b):
     aw, ax, ay, az = np.moveaxis(np.asarray(a), -1, 0)
     bw, bx, by, bz = np.moveaxis(np.asarray(b), -1, 0)
     return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
+                    aw * bx + ax * bw + ay * bz - az * by,
                      aw * by - ax * bz + ay * bw + az * bx,
                      aw * bz + ax * by - ay * bx + az * bw], axis=-1)
 
@@ -213,7 +203,7 @@ def quat_from_euler(roll, pitch, yaw):
     cp, sp = np.cos(0.5 * np.asarray(pitch)), np.sin(0.5 * np.asarray(pitch))
     cy, sy = np.cos(0.5 * np.asarray(yaw)), np.sin(0.5 * np.asarray(yaw))
     return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=-1)
+                    cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy], axis=-1)
 
 
 def quat_to_euler(q):

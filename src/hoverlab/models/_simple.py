@@ -8,7 +8,7 @@ import numpy as np
 
 from .._validate import positive
 from ..engine._physics import double_integrator_rhs, pendulum_rhs
-from ._base import Model, Signal, _broadcast_error, _coerce_xu, _params_or_default, _stack
+from ._base import Model, Signal, _params_or_default
 
 
 @dataclass(frozen=True)
@@ -42,19 +42,9 @@ class DoubleIntegrator(Model):
     def u_max(self):
         return np.array([self.params.u_limit])
 
-    def f(self, x, u, f_ext=None):
-        try:
-            ok = x.shape[-1] == 2 and u.shape[-1] == 1
-        except (AttributeError, IndexError):
-            ok = False
-        if not ok:
-            x, u = _coerce_xu(self, x, u)
-        try:
-            d = double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
-                                      np.asarray(self.params.mass))
-            return _stack(d)
-        except ValueError as err:
-            raise _broadcast_error(x, u, f_ext, err) from None
+    def _derivatives(self, x, u, f_ext):
+        return double_integrator_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0],
+                                     np.asarray(self.params.mass))
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)
@@ -105,20 +95,10 @@ class Pendulum(Model):
     def u_max(self):
         return np.array([self.params.u_limit])
 
-    def f(self, x, u, f_ext=None):
-        try:
-            ok = x.shape[-1] == 2 and u.shape[-1] == 1
-        except (AttributeError, IndexError):
-            ok = False
-        if not ok:
-            x, u = _coerce_xu(self, x, u)
+    def _derivatives(self, x, u, f_ext):
         p = self.params
-        try:
-            d = pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass,
-                             p.length, p.gravity, p.damping)
-            return _stack(d)
-        except ValueError as err:
-            raise _broadcast_error(x, u, f_ext, err) from None
+        return pendulum_rhs(x[..., 0], x[..., 1], u[..., 0], 0.0 if f_ext is None else f_ext[..., 0], p.mass,
+                            p.length, p.gravity, p.damping)
 
     def equilibrium(self):
         return np.zeros(2), np.zeros(1)
