@@ -11,6 +11,7 @@ import numpy as np
 
 from .._validate import HoverlabError, as_array, positive
 from ..engine import _layout as L
+from ..stack import circle_reference
 from ._task import OBS_BOUND, PlanarTask, QuadTask, episode_steps
 from . import _task_kernels as K
 from ..engine._levels import LEVEL_CODE
@@ -173,21 +174,8 @@ class PlanarTrackEnv(HoverEnv):
 
     def __init__(self, action_level="motors", radius: float = 0.5, speed: float = 0.5,
                  episode_seconds: float | None = None, **kwargs):
-        super().__init__(action_level, episode_seconds=episode_seconds, reference=circle(radius, speed), **kwargs)
-
-
-def circle(radius: float, speed: float):
-    """Reference ``t -> (position, velocity)`` on a circle through the origin in the y-z plane (m, m/s)."""
-    radius = float(positive("radius", radius, unit="m"))
-    speed = float(positive("speed", speed, unit="m/s"))
-    w = speed / radius
-
-    def reference(t):
-        t = np.asarray(t, float)
-        return (np.array([radius * np.sin(w * t), radius * (1 - np.cos(w * t))]),
-                np.array([speed * np.cos(w * t), speed * np.sin(w * t)]))
-
-    return reference
+        super().__init__(action_level, episode_seconds=episode_seconds, reference=circle_reference(radius, speed),
+                         **kwargs)
 
 
 class QuadHoverEnv(HoverEnv):

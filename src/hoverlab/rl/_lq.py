@@ -8,10 +8,9 @@ import numpy as np
 from .._validate import HoverlabError, positive
 from ..analysis import linearize
 from ..control import LQRResult, lqr, sampled_data_weights
-from ..models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, QuadrotorParams
+from ..models import PlanarQuadrotorParams, QuadrotorParams
 
-from ._task import X_MAX_3D
-from ._task import OBS_BOUND, X_MAX
+from ._task import OBS_BOUND, PLANAR, QUADROTOR, X_MAX
 
 
 def standard_initial_states(x_max=X_MAX, seed: int = 2024) -> np.ndarray:
@@ -38,22 +37,23 @@ class PlanarHoverLQEnv(gym.Env):
     any finite action is applied linearly (nothing is clipped).
     """
 
+    spec = PLANAR  #: the vehicle (the 3D twin sets QUADROTOR)
     metadata = {"render_modes": []}
     #: the nonlinear env whose motor-level policies this problem certifies
     twin_id = "hoverlab/PlanarHover-v0"
 
     def __init__(self, params: PlanarQuadrotorParams | None = None, control_hz: float = 100.0,
                  episode_seconds: float = 10.0, x_max=None, init_scale: float = 0.5, action_scale: float | None = None):
-        self.params = params or self._default_params()
-        model = self._model(self.params)
+        self.params = params or self.spec.default_params()
+        model = self.spec.model(self.params)
         self.dt = 1.0 / positive("control_hz", control_hz, unit="Hz")
-        self.x_max = self._default_x_max() if x_max is None else np.asarray(x_max, float)
-        n = self._default_x_max().size
+        self.x_max = self.spec.x_max.copy() if x_max is None else np.asarray(x_max, float)
+        n = self.spec.x_max.size
         if self.x_max.shape != (n,) or not np.all(np.isfinite(self.x_max)) or np.any(self.x_max <= 0):
             raise HoverlabError(f"x_max must be {n} positive numbers (the Bryson maxima of the error state), "
                                 f"got {x_max}")
         self.init_scale = positive("init_scale", init_scale, allow_zero=True)
-        A, B = self._linearize(model)
+        A, B = linearize(model, error_state=self.spec.error_state)
         h = self.params.hover_rotor_thrust
         u_max = min(h, self.params.rotor_thrust_max - h)
         self.action_scale = positive("action_scale", u_max if action_scale is None else action_scale, unit="N")
@@ -71,19 +71,6 @@ class PlanarHoverLQEnv(gym.Env):
         self.x = None
         self._optimum = None
         self._gain_normalized = None
-
-    # -- the vehicle (overridden by the 3D twin) ------------------------------------------------
-    def _default_params(self):
-        return PlanarQuadrotorParams.crazyflie()
-
-    def _model(self, params):
-        return PlanarQuadrotor(params)
-
-    def _default_x_max(self):
-        return X_MAX.copy()
-
-    def _linearize(self, model):
-        return linearize(model)
 
     @property
     def state_dim(self) -> int:
@@ -154,14 +141,4 @@ class QuadHoverLQEnv(PlanarHoverLQEnv):
                  x_max=None, init_scale: float = 0.5, action_scale: float | None = None):
         super().__init__(params, control_hz, episode_seconds, x_max, init_scale, action_scale)
 
-    def _default_params(self):
-        return QuadrotorParams.crazyflie()
-
-    def _model(self, params):
-        return Quadrotor(params)
-
-    def _default_x_max(self):
-        return X_MAX_3D.copy()
-
-    def _linearize(self, model):
-        return linearize(model, error_state=True)
+    spec = QUADROTOR

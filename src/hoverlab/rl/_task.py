@@ -8,6 +8,9 @@ the single environments are ``num = 1``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 
 from .._validate import HoverlabError, as_vector, choice, positive
@@ -33,6 +36,22 @@ RANGES = ActionRanges()
 TILT_MAX = RANGES.tilt  # rad, attitude-level setpoint range
 WAYPOINT_RANGE = RANGES.waypoint  # m, waypoint-level offset range
 _MISMATCH_KEYS = ("mass", "inertia", "arm", "motor")
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """What the planar and the 3D problems differ by (the tasks and their linear-quadratic twins): the default
+    nominal parameters, the model class, the Bryson maxima of the error state, and whether the error state is
+    the 12-D rotation-vector form."""
+
+    default_params: Callable
+    model: type
+    x_max: np.ndarray
+    error_state: bool
+
+
+PLANAR = VehicleSpec(PlanarQuadrotorParams.crazyflie, PlanarQuadrotor, X_MAX, False)
+QUADROTOR = VehicleSpec(QuadrotorParams.crazyflie, Quadrotor, X_MAX_3D, True)
 
 
 def episode_steps(level, episode_seconds: float, control_hz: float | None = None) -> int:
@@ -62,14 +81,14 @@ class _HoverTask:
                  method: str = "rk4", dtype=np.float64):
         self.num = int(num)
         self.level = choice("action_level", action_level, ActionLevel)
-        self.nominal = params if params is not None else self._default_params()
-        self.nominal_model = self._model(self.nominal)
+        self.nominal = params if params is not None else self.spec.default_params()
+        self.nominal_model = self.spec.model(self.nominal)
         self.control_hz = float(positive("control_hz", CONTROL_HZ[self.level] if control_hz is None else control_hz,
                                          unit="Hz"))
         self.physics_hz = float(positive("physics_hz", PHYSICS_HZ[self.level] if physics_hz is None else physics_hz,
                                          unit="Hz"))
         self.dt = 1.0 / self.control_hz
-        self.x_max = self._default_x_max() if x_max is None else as_vector("x_max", x_max, self.n_err)
+        self.x_max = self.spec.x_max.copy() if x_max is None else as_vector("x_max", x_max, self.n_err)
         if np.any(self.x_max <= 0):
             raise HoverlabError(f"x_max must be > 0 in every entry (m, rad, m/s, rad/s), got {self.x_max}")
         self.init_scale = positive("init_scale", init_scale, allow_zero=True)
@@ -278,14 +297,7 @@ class PlanarTask(_HoverTask):
     vehicle, nx, n_err, wind_dim = "planar", 6, 6, 2
     state_names = PlanarQuadrotor.state.names
 
-    def _default_params(self):
-        return PlanarQuadrotorParams.crazyflie()
-
-    def _model(self, params):
-        return PlanarQuadrotor(params)
-
-    def _default_x_max(self):
-        return X_MAX.copy()
+    spec = PLANAR
 
     def _true_params(self, s):
         p = self.nominal
@@ -299,14 +311,7 @@ class QuadTask(_HoverTask):
     vehicle, nx, n_err, wind_dim = "quadrotor", 13, 12, 3
     state_names = Quadrotor.state.names
 
-    def _default_params(self):
-        return QuadrotorParams.crazyflie()
-
-    def _model(self, params):
-        return Quadrotor(params)
-
-    def _default_x_max(self):
-        return X_MAX_3D.copy()
+    spec = QUADROTOR
 
     def _true_params(self, s):
         p, si = self.nominal, s["inertia"]

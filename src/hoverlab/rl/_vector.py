@@ -10,7 +10,7 @@ from gymnasium.vector.utils import batch_space
 from .._validate import HoverlabError, ShapeError, as_array, describe
 from ..engine._levels import LEVEL_CODE
 from . import _task_kernels as K
-from ._envs import circle
+from ..stack import circle_reference
 from ._task import OBS_BOUND, PlanarTask, QuadTask, episode_steps
 
 #: task name -> (task class, default episode length in s, takes a circle reference)
@@ -44,7 +44,7 @@ class HoverVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         cls, seconds, track = TASKS[task]
         if track:
-            kwargs["reference"] = circle(kwargs.pop("radius", 0.5), kwargs.pop("speed", 0.5))
+            kwargs["reference"] = circle_reference(kwargs.pop("radius", 0.5), kwargs.pop("speed", 0.5))
         self.task = cls(self.num_envs, **kwargs)
         self.max_steps = episode_steps(self.task.level, seconds if episode_seconds is None else episode_seconds,
                                        self.task.control_hz)

@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 
 from .._block import Block
-from .._validate import HoverlabError
+from .._validate import HoverlabError, positive
 from ..engine import ActionLevel
 
 
@@ -82,3 +82,18 @@ class PolicyBlock(Block):
             raise HoverlabError(f"the policy at level {self.level.value!r} returned a non-finite {self.signal} "
                                 f"at t = {t:.4g} s: {out}")
         return {self.signal: out}
+
+
+def circle_reference(radius: float, speed: float):
+    """A planned reference ``t -> (position, velocity)``: a circle through the origin in the y-z plane, radius
+    ``radius`` (m) flown at ``speed`` (m/s); ``t`` (s) may be an array."""
+    radius = float(positive("radius", radius, unit="m"))
+    speed = float(positive("speed", speed, unit="m/s"))
+    w = speed / radius
+
+    def reference(t):
+        t = np.asarray(t, float)
+        return (np.array([radius * np.sin(w * t), radius * (1 - np.cos(w * t))]),
+                np.array([speed * np.cos(w * t), speed * np.sin(w * t)]))
+
+    return reference
