@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import HoverlabError, InputTypeError, ShapeError, as_array, as_vector, choice, describe, integer, positive
+from .._validate import (HoverlabError, all_finite, InputTypeError, ShapeError, as_array, as_vector,
+                         choice, describe, integer, positive)
 from . import _layout as L
 from ._actuation import ActionRanges, Actuation
 from ._gains import AttitudeGains, PositionGains
@@ -237,7 +238,7 @@ class VehicleBatch:
         x = np.asarray(x, float) if type(x) is np.ndarray and x.dtype == np.float64 else as_array("x", x)
         if x.shape != (n, self.nx):
             raise ShapeError(f"x must have shape ({n}, {self.nx}) (vehicles, state entries), got {x.shape}", "x")
-        if not np.all(np.isfinite(x)):
+        if not all_finite(x):
             raise HoverlabError("x must contain only finite numbers (the vehicles' states)", "x")
         self.B[:self.nx, sel] = x.T
         r0, r1 = self._loop_rows
@@ -252,7 +253,7 @@ class VehicleBatch:
         if a.shape != (self.num, self.action_dim):
             raise ShapeError(f"a must have shape ({self.num}, {self.action_dim}) (vehicles, action entries), got "
                              f"{a.shape}", "a")
-        if not np.all(np.isfinite(a)):
+        if not all_finite(a):
             raise HoverlabError("a must contain only finite numbers (normalized actions; out-of-range values are "
                                 "clipped, NaN and inf are not)", "a")
         a0 = L.P_ACT if self.planar else L.Q_ACT

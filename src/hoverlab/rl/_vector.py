@@ -7,7 +7,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .._validate import HoverlabError, ShapeError, as_array, describe
+from .._validate import HoverlabError, all_finite, ShapeError, as_array, describe
 from ..engine._levels import LEVEL_CODE
 from . import _task_kernels as K
 from ..stack import circle_reference
@@ -155,7 +155,7 @@ class HoverVectorEnv(VectorEnv):
         a = np.asarray(a, dtype=np.float64)
         if a.shape != (self.num_envs, task.action_dim):
             raise ValueError(f"actions must have shape ({self.num_envs}, {task.action_dim}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not all_finite(a):
             bad = np.argwhere(~np.all(np.isfinite(a), axis=1)).ravel()[:5].tolist()
             raise ValueError(f"actions must be finite; sub-environments {bad} got NaN or inf")
         if task.reference is not None:
