@@ -9,6 +9,7 @@ from hoverlab.control import lqr
 from hoverlab.crazyflie import export_lqr
 from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, QuadrotorParams, quat_from_euler
 from hoverlab.sensing import ComplementaryFilter, Gyro, KalmanFilter, MotionCapture
+from hoverlab.sim import c2d
 from hoverlab.stack import flight_stack, plot_flight
 from hoverlab.world import ConstantWind, Gusts, Impulse
 
@@ -256,6 +257,44 @@ def test_crazyflie_export(tmp_path):
     with pytest.raises(HoverlabError, match="refusing to export"):
         export_lqr(tmp_path / "bad", quad, greedy)
     export_lqr(tmp_path / "forced", quad, greedy, force=True)
+
+
+def test_crazyflie_export_checks_the_sampled_loop(tmp_path):
+    """A gain designed in continuous time that the firmware's held command destabilizes at 5 Hz is refused,
+    and the JSON records the spectral radius of the loop sampled at the export rate."""
+    quad = Quadrotor(QuadrotorParams.crazyflie())
+    A, B = linearize(quad, error_state=True)
+    K = lqr(A, B, np.eye(12), np.eye(4) * 1e5).K
+    with pytest.raises(HoverlabError, match=r"sampled at 5 Hz .*dt=1/5"):
+        export_lqr(tmp_path / "slow", quad, K, rate_hz=5.0)
+    _, js = export_lqr(tmp_path / "forced", quad, K, rate_hz=5.0, force=True)
+    assert json.loads(js.read_text())["sampled_loop"]["spectral_radius"] > 1
+    K5 = lqr(A, B, np.eye(12), np.eye(4) * 1e5, dt=0.2).K  # the same weights, designed for the 5 Hz loop
+    _, js = export_lqr(tmp_path / "designed", quad, K5, rate_hz=5.0)
+    Ad, Bd = c2d(A, B, 0.2)
+    radius = json.loads(js.read_text())["sampled_loop"]["spectral_radius"]
+    assert radius == pytest.approx(np.max(np.abs(np.linalg.eigvals(Ad - Bd @ K5))), rel=1e-12) and radius < 1
+
+
+def test_cli_export_designs_for_the_loop_rate(tmp_path, capsys):
+    """`hoverlab export --rate R` writes the sampled-data LQR for the period 1/R (after the motor fit)."""
+    from hoverlab.cli import main
+    from hoverlab.control import bryson, scale_input_weight
+
+    quad = Quadrotor(QuadrotorParams.crazyflie())
+    A, B = linearize(quad, error_state=True)
+    _, u_eq = quad.equilibrium()
+    x_max = np.array([0.3, 0.3, 0.3, 1, 1, 1, 0.3, 0.3, 0.5, 3, 3, 3])
+    Q, R = bryson(x_max, np.minimum(quad.u_max - u_eq, u_eq - quad.u_min))
+    for rate in (500.0, 100.0):
+        assert main(["export", "--out", str(tmp_path / f"cf{rate:g}"), "--rate", f"{rate:g}", "--json"]) == 0
+        doc = json.loads(capsys.readouterr().out)
+        expected, rho, _ = scale_input_weight(A, B, Q, R, x_max, u_eq, quad.u_min, quad.u_max, dt=1 / rate)
+        assert doc["dt_s"] == 1 / rate and doc["R_scale"] == pytest.approx(rho, rel=1e-12)
+        np.testing.assert_allclose(doc["K"], expected.K, rtol=1e-10, atol=1e-14)
+        eig = np.array(doc["sampled_loop_eigenvalues"]) @ [1, 1j]  # [re, im] pairs
+        np.testing.assert_allclose(np.sort_complex(eig), np.sort_complex(expected.closed_loop_eigenvalues), atol=1e-12)
+        assert expected.dt == 1 / rate and np.max(np.abs(eig)) < 1
 
 
 def test_crazyflie_header_compiles(tmp_path):

@@ -21,6 +21,7 @@ from ._validate import HoverlabError, as_matrix, as_vector, describe, scalar
 from .analysis import linearize
 from .control import ActuatorLimitWarning, actuator_demand
 from .models import Quadrotor
+from .sim import c2d
 
 #: the Crazyflie firmware's main loop rate (RATE_MAIN_LOOP), Hz; controller rates must divide it
 FIRMWARE_MAIN_LOOP_HZ = 1000
@@ -64,8 +65,10 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
 
     The gain is exported as ``[thrustSi, torqueX, torqueY, torqueZ] = wrench_hover - K_wrench @ e`` with
     ``e = [p - p_ref (m), v (m/s), r (rad, rotation vector ~ roll, pitch, yaw for small angles),
-    w (rad/s)]``. The actuator-realism check over ``x_max`` (default: 0.3 m, 1 m/s, 0.3 rad, 3 rad/s)
-    must pass, or the export is refused unless ``force``.
+    w (rad/s)]``. The firmware holds each command for ``1/rate_hz`` s, so ``K`` should be the sampled-data
+    LQR of that period (``lqr(A, B, Q, R, dt=1/rate_hz)``, what ``hoverlab export`` designs). Two checks
+    must pass, or the export is refused unless ``force``: the loop sampled at ``rate_hz`` (ZOH) is stable,
+    and the actuator-realism check over ``x_max`` (default: 0.3 m, 1 m/s, 0.3 rad, 3 rad/s).
     """
     if not isinstance(model, Quadrotor):
         raise HoverlabError(f"model must be the 3D Quadrotor (12-D error state), got "
@@ -96,6 +99,14 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
         raise HoverlabError(f"refusing to export: {demand.message()} (pass force=True to export anyway)")
     A, B = linearize(model, error_state=True)
     eig = np.linalg.eigvals(A - B @ K)
+    Ad, Bd = c2d(A, B, 1.0 / rate_hz)
+    eig_sampled = np.linalg.eigvals(Ad - Bd @ K)
+    radius = float(np.max(np.abs(eig_sampled)))
+    if radius >= 1.0 and not force:
+        raise HoverlabError(f"refusing to export: K does not stabilize the loop sampled at {rate_hz:g} Hz (spectral "
+                            f"radius of Ad - Bd K = {radius:.4g} >= 1); design it for that period with "
+                            f"lqr(A, B, Q, R, dt=1/{rate_hz:g}) or raise rate_hz (pass force=True to export anyway)",
+                            "K")
     Kw = _wrench_gain(model, K)
     Kw[np.abs(Kw) < 1e-9 * np.abs(Kw).max()] = 0.0  # round-off of exact zeros, for a readable header
     p = model.params
@@ -112,6 +123,8 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
         "K_wrench": Kw.tolist(),
         "K_rotor": K.tolist(),
         "closed_loop_eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+        "sampled_loop": {"dt_s": 1.0 / rate_hz, "spectral_radius": radius,
+                         "eigenvalues": [[float(z.real), float(z.imag)] for z in eig_sampled]},
         "actuator_demand": demand.as_dict(),
         "firmware_conversions": {
             "attitude": "state->attitude is in degrees (pitch sign inverted in the legacy convention); "
@@ -138,7 +151,8 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
  * e (SI units) = {{{', '.join(f'{n} [{u}]' for n, u in zip(model.error_state.names, model.error_state.units))}}}
  * r is the rotation vector of the attitude (rad), ~ (roll, pitch, yaw) for small angles.
  * The firmware gives attitude in degrees and the gyro in deg/s: convert with M_PI_F/180.
- * Run at {rate_hz:g} Hz (RATE_DO_EXECUTE(HOVERLAB_RATE_HZ, tick)).
+ * Run at {rate_hz:g} Hz (RATE_DO_EXECUTE(HOVERLAB_RATE_HZ, tick)); sampled at that rate with the command
+ * held between updates, the loop's spectral radius is {radius:.6f}.
  * Worst-case rotor demand over the checked region: {np.max(demand.ratio):.3g}x the available range.
  */
 #pragma once

@@ -17,8 +17,10 @@ def add_arguments(p):
     p.add_argument("--Q", default="bryson", help="state weight: 'bryson' (default), a diagonal or a JSON matrix")
     p.add_argument("--R", default="bryson", help="input weight: 'bryson' (default), a diagonal or a JSON matrix")
     p.add_argument("--rate", type=finite_float("rate", low=0.0, low_open=True, unit="Hz"), default=500.0,
-                   help="controller rate in Hz, a divisor of the firmware's 1000 Hz loop (default %(default)s)")
-    p.add_argument("--force", action="store_true", help="export even if the motors cannot deliver the gain")
+                   help="controller rate in Hz, a divisor of the firmware's 1000 Hz loop; the gain is the "
+                        "sampled-data LQR for that period (default %(default)s)")
+    p.add_argument("--force", action="store_true",
+                   help="export even if the motors cannot deliver the gain or the sampled loop is unstable")
     p.add_argument("--no-fit-motors", dest="fit_motors", action="store_false",
                    help="do not raise R until the worst-case demand over x_max fits the motors")
     p.add_argument("--json", action="store_true", help="print one JSON document")
@@ -46,14 +48,15 @@ def run(args) -> int:
     Q = Q_b if args.Q == "bryson" else parse_weights(args.Q, 12, "Q")
     R = R_b if args.R == "bryson" else parse_weights(args.R, 4, "R")
     rho = 1.0
+    dt = 1.0 / rate  # the firmware holds the command for one period: design for that (sampled-data LQR)
     if args.fit_motors and not args.force:
-        res, rho, _ = scale_input_weight(A, B, Q, R, x_max, u_eq, model.u_min, model.u_max)
+        res, rho, _ = scale_input_weight(A, B, Q, R, x_max, u_eq, model.u_min, model.u_max, dt=dt)
     else:
-        res = lqr(A, B, Q, R)
+        res = lqr(A, B, Q, R, dt=dt)
     header, js = export_lqr(args.out, model, res.K, rate_hz=args.rate, x_max=x_max, force=args.force,
                             pid_gains=cascade_gains())
-    doc = {"header": str(header), "json": str(js), "R_scale": rho, "K": res.K,
-           "closed_loop_eigenvalues": res.closed_loop_eigenvalues}
+    doc = {"header": str(header), "json": str(js), "R_scale": rho, "dt_s": dt, "K": res.K,
+           "sampled_loop_eigenvalues": res.closed_loop_eigenvalues}
     note = f" (R scaled by {rho:.3g} so the motors can deliver the gain over x_max)" if rho > 1 else ""
     print(dump_json(doc) if args.json else f"wrote {header} and {js}{note}")
     return 0

@@ -88,9 +88,10 @@ def actuator_demand(K, x_max, u_ref, u_min, u_max, input_names=None, warn: bool 
     return report
 
 
-def scale_input_weight(A, B, Q, R, x_max, u_ref, u_min, u_max, max_factor: float = 1e8):
+def scale_input_weight(A, B, Q, R, x_max, u_ref, u_min, u_max, max_factor: float = 1e8, dt: float | None = None):
     """Smallest scaling ``rho >= 1`` of ``R`` whose LQR gain the actuators can deliver over the box
     ``|x_i| <= x_max_i`` (bisection on log rho). Returns ``(LQRResult, rho, ActuatorDemand)``.
+    ``dt`` (s) designs the sampled-data LQR of a digital loop at that period (see :func:`lqr`).
 
     This is the principled fix when a gain "needs more than the motors have": pay more for input
     until the worst-case demand fits the headroom, instead of clipping and hoping.
@@ -98,7 +99,7 @@ def scale_input_weight(A, B, Q, R, x_max, u_ref, u_min, u_max, max_factor: float
     from ._lqr import lqr
 
     def demand_at(rho):
-        res = lqr(A, B, Q, np.asarray(R, float) * rho)
+        res = lqr(A, B, Q, np.asarray(R, float) * rho, dt=dt)
         return res, actuator_demand(res.K, x_max, u_ref, u_min, u_max, warn=False)
 
     res, rep = demand_at(1.0)

@@ -24,18 +24,21 @@ PLANT_HZ = 500.0
 START = np.array([0.2, 0.2, -0.1] + [0.0] * 9)
 
 
-def export_gain(model: Quadrotor, R_scale: float = 1.0, position_scale: float = 1.0) -> tuple[np.ndarray, float]:
-    """The gain ``hoverlab export`` writes (Bryson on :data:`EXPORT_X_MAX`, R raised until the motors can
-    deliver it), with ``R`` times ``R_scale`` and the position maxima times ``position_scale``. Returns
-    ``(K, rho)`` with ``rho`` the factor the motor fit applied."""
+def export_gain(model: Quadrotor, R_scale: float = 1.0, position_scale: float = 1.0,
+                rate_hz: float = 500.0) -> tuple[np.ndarray, float]:
+    """The gain ``hoverlab export`` writes (sampled-data LQR for a loop at ``rate_hz``, Bryson on
+    :data:`EXPORT_X_MAX`, R raised until the motors can deliver it), with ``R`` times ``R_scale`` and the
+    position maxima times ``position_scale``. Returns ``(K, rho)`` with ``rho`` the factor the motor fit
+    applied."""
     A, B = linearize(model, error_state=True)
     _, u_eq = model.equilibrium()
     x_max = EXPORT_X_MAX.copy()
     x_max[0:3] *= position_scale
     Q, R = bryson(x_max, np.minimum(model.u_max - u_eq, u_eq - model.u_min))
-    res, rho, _ = scale_input_weight(A, B, Q, R, EXPORT_X_MAX, u_eq, model.u_min, model.u_max)
+    dt = 1.0 / positive("rate_hz", rate_hz, unit="Hz")
+    res, rho, _ = scale_input_weight(A, B, Q, R, EXPORT_X_MAX, u_eq, model.u_min, model.u_max, dt=dt)
     if R_scale != 1.0:
-        res = lqr(A, B, Q, R * rho * R_scale)
+        res = lqr(A, B, Q, R * rho * R_scale, dt=dt)
     return res.K, rho
 
 
@@ -155,7 +158,7 @@ def reality_gap(seed: int = 0, config: RealityGapConfig | None = None) -> Realit
     rng = np.random.default_rng(seed)
     train_mass = cfg.vehicle.sample_mass(model.params.mass, cfg.vehicles, rng)
     test_mass = cfg.vehicle.sample_mass(model.params.mass, cfg.vehicles, rng)
-    K0, _ = export_gain(model)
+    K0, _ = export_gain(model, rate_hz=cfg.rate_hz)
     plant, log = _fly(model, K0, x0[:1], cfg, False, seed)
     nominal_cost, nominal_rms, _, z_nom = _score(model, plant, log, Q, R)
     t = log["x"][0]
@@ -164,7 +167,7 @@ def reality_gap(seed: int = 0, config: RealityGapConfig | None = None) -> Realit
     candidates = {}
     for rs in cfg.R_scales:
         for ps in cfg.position_scales:
-            K, _ = export_gain(model, rs, ps)
+            K, _ = export_gain(model, rs, ps, cfg.rate_hz)
             plant, log = _fly(model, K, x0, cfg, True, seed, train_mass)
             candidates[(rs, ps)] = (_score(model, plant, log, Q, R)[0], K)
     (rs, ps), (_, K_best) = min(candidates.items(), key=lambda kv: kv[1][0])
