@@ -38,8 +38,10 @@ from hoverlab.stack import flight_stack
 from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
 cf = PlanarQuadrotor(PlanarQuadrotorParams.crazyflie())
 
+# tilt > 0: đặt đúng tại cân bằng (tilt = 0) thì không có gì kích thích mode không ổn định, nên cả vòng 10 Hz
+# cũng đứng yên — vòng không ổn định chỉ lộ ra khi có lệch ban đầu (hay nhiễu)
 @interact(rate_hz=SelectionSlider(options=[500.0, 100.0, 50.0, 25.0, 20.0, 12.5, 10.0], value=20.0),
-          tilt=FloatSlider(min=0.0, max=0.5, step=0.05, value=0.1))
+          tilt=FloatSlider(min=0.05, max=0.5, step=0.05, value=0.1))
 def attitude_rate(rate_hz, tilt):
     x0 = np.zeros(6)
     x0[2] = tilt

@@ -83,6 +83,12 @@ def test_lec1_claims(claims):
     r = n["measured_rates_hz"]
     assert 500 <= r["attitude"] <= 1000 and 50 <= r["position"] <= 100 and 1 <= r["planner"] <= 10
     assert "flipped" in n["attitude_rate_sweep"]["10"]
+    # the text's table: these rates fly (a number: the late error), 12.5 and 10 Hz flip
+    sweep = n["attitude_rate_sweep"]
+    assert all(isinstance(sweep[r], float) for r in ("500", "250", "100", "50", "25", "20"))
+    assert all("flipped" in sweep[r] for r in ("12.5", "10"))
+    assert n["attitude_kp"] == pytest.approx(n["attitude_wn_rad_s"] ** 2)
+    assert n["attitude_kd"] == pytest.approx(2 * n["attitude_zeta"] * n["attitude_wn_rad_s"])
     assert all(v["final_error_m"] < 0.02 for v in n["plug_in_points"].values())
     # the text: the 4.93 mm of the PID levels is an overshoot (past the target) decaying with the pole s = -1
     for level in ("waypoint", "attitude"):
@@ -159,14 +165,15 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     est = one["phase_estimate"]
     quotes["Lec01_Robotics"] += [f"f = k_d/2 = {one['slowest_stable_rate_closed_form_hz']:.1f} Hz",
                                  f"dự trữ pha {est['phase_margin_deg']:.1f}° ở `ω_c = {est['crossover_rad_s']:.1f} rad/s`",
-                                 f"dự trữ trễ {est['delay_margin_s'] * 1000:.0f} ms, "
-                                 f"tức `f > {est['slowest_rate_hz']:.1f} Hz`",
+                                 f"dự trữ trễ {est['delay_margin_s'] * 1000:.0f} ms (",
+                                 f"`T/2 < {est['delay_margin_s'] * 1000:.0f} ms`, tức `f > {est['slowest_rate_hz']:.1f} Hz`",
                                  f"thì ra `f > {est['slowest_rate_with_wn_hz']:.1f} Hz`"]
     # the closed form is the eigenvalue limit; the phase estimate at the crossover is close, at w_n it is not
     assert one["slowest_stable_attitude_rate_hz"] == pytest.approx(one["slowest_stable_rate_closed_form_hz"], rel=1e-9)
     assert abs(est["slowest_rate_hz"] / one["slowest_stable_attitude_rate_hz"] - 1) < 0.05
     assert est["slowest_rate_with_wn_hz"] < 12.5 < one["slowest_stable_attitude_rate_hz"]
-    quotes["Lec01_Robotics"] += [f"ω_n = {one['attitude_wn_rad_s']:.0f} rad/s",
+    quotes["Lec01_Robotics"] += [f"`k_p = {one['attitude_kp']:.1f}` 1/s², `k_d = {one['attitude_kd']:.0f}` 1/s",
+                                 f"ω_n = {one['attitude_wn_rad_s']:.0f} rad/s",
                                  f"{one['plug_in_points']['attitude']['final_error_m'] * 1000:.2f} mm"]
     quotes["Lec01_Robotics"] += [f"| {one['plug_in_points'][lv]['policy_calls']} |"
                                  for lv in ("waypoint", "attitude", "motors")]

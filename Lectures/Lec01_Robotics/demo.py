@@ -49,7 +49,8 @@ def sampled_attitude_radius(rate_hz):
 
     Plant: theta_ddot = alpha (the moment divided by I), discretized exactly with a zero-order hold over
     one controller period; controller: alpha_k = -KP_RATE * (KP_ATT * theta_k + omega_k). The loop is
-    stable exactly when every eigenvalue of Ad - Bd K lies inside the unit circle."""
+    asymptotically stable exactly when every eigenvalue of Ad - Bd K lies strictly inside the unit circle
+    (spectral radius < 1)."""
     Ad, Bd = c2d(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]), 1.0 / rate_hz)
     K = np.array([[KP_RATE * KP_ATT, KP_RATE]])
     return float(np.max(np.abs(np.linalg.eigvals(Ad - Bd @ K))))
@@ -89,7 +90,7 @@ def plug_in_policies(model):
             started["yes"] = True
         return position.update(t, {"x_hat": x_hat, "waypoint": np.array([0.5, 0.3])})["attitude_sp"]
 
-    def motor_policy(t, x_hat, waypoint):  # level "motors": replaces the 500 Hz attitude loop, outputs [F1, F2]
+    def motor_policy(t, x_hat, waypoint):  # level "motors": replaces the 500 Hz attitude loop and mixer, outputs [F1, F2]
         ref = x_eq.copy()
         ref[0:2] = [0.5, 0.3]
         return u_eq - (x_hat - ref) @ K.T
@@ -134,6 +135,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     res.numbers = {"measured_rates_hz": rates, "attitude_rate_sweep": {f"{k:g}": v for k, v in survived.items()},
                    "sampled_spectral_radius": {f"{k:g}": v for k, v in radius.items()},
                    "slowest_stable_attitude_rate_hz": rate_limit, "attitude_wn_rad_s": wn,
+                   # the PD on theta_ddot = alpha: k_p (1/s^2) and k_d (1/s)
+                   "attitude_kp": KP_RATE * KP_ATT, "attitude_kd": KP_RATE,
                    "attitude_zeta": KP_RATE / (2 * wn),
                    # the closed form of the limit: a real eigenvalue crosses -1 at T = 2 / k_d
                    "slowest_stable_rate_closed_form_hz": KP_RATE / 2,
@@ -215,7 +218,9 @@ def main(out_dir=HERE / "figures") -> LectureResult:
                 ha="center", fontsize=7, color=color)
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
-    ax.set_title("Ba chỗ cắm policy RL vào stack (cùng một vòng lặp, đổi một tham số); sai số cuối sau 5 s bay")
+    # the errors are those of the plug-in flights above: nominal model, no wind, perfect sensing (x_hat = x)
+    ax.set_title("Ba chỗ cắm policy RL vào stack (cùng một vòng lặp, đổi một tham số); sai số cuối sau 5 s bay tới "
+                 "(0.5, 0.3) m\n(mô hình danh nghĩa, không gió, cảm biến hoàn hảo: x̂ = x)")
     res.figures.append(save_figure(fig, out_dir, "lec01_plug_in_points.png"))
 
     # figure 3: the sampled attitude loop — spectral radius against the rate, and what the stack did

@@ -42,12 +42,17 @@ CAPTIONS = {
                                   "of the loss back.",
     "lec01_tour_plugin_levels.png": "The same hover flown with the policy plugged in at each of Lecture 1's three "
                                     "levels (waypoint, attitude, motors), on the nominal model and on realistic "
-                                    "vehicles: how much each level degrades.",
+                                    "vehicles: how much each level degrades (the tour's reduced run: 2 vehicles, "
+                                    "2 s flights; the lecture's table is the full study's).",
     "lec01_loop_rates.png": "Which block of the flight stack runs when (first 30 ms; plant at 1 kHz), and the "
                             "closed loop running for real: gusty wind, noisy motion capture, Kalman estimate "
                             "against the true position and the waypoints.",
     "lec01_plug_in_points.png": "The three places an RL policy can plug into the same stack (waypoints, "
-                                "thrust + attitude setpoint, motor forces) and the final position error of each.",
+                                "thrust + attitude setpoint, motor forces) and the final position error of each "
+                                "after 5 s to (0.5, 0.3) m (nominal model, no wind, perfect sensing).",
+    "lec01_sampled_attitude.png": "The attitude loop run slower: spectral radius of the sampled PD loop (exact ZOH "
+                                  "model) against its rate, with what the stack did at each rate of the sweep; "
+                                  "it flips where the radius exceeds 1.",
     "lec02_open_loop.png": "Open loop of the planar quadrotor (Euler, dt = 1 ms): motors off (free fall), exact "
                            "hover, and a 1 % thrust imbalance that flips the vehicle.",
     "lec02_filmstrip.png": "The 1 % imbalance as a film strip: one frame every 0.1 s (yellow = last).",
