@@ -38,7 +38,8 @@ def test_tour_writes_report_with_every_figure(tour_dir, claims):
 def test_lec2_numbers_match_the_seed_print(claims):
     n = claims[2]["numbers"]
     seed = _seed.lec2_rollouts()
-    assert n["matches_seed_code"] < 1e-12  # the engine's compiled step rounds (FMA) differently from NumPy
+    # the engine's compiled step rounds differently from NumPy (its polynomial sin/cos and FMA)
+    assert n["matches_seed_code"] < 1e-12
     assert n["free_fall_z_euler_m"] == pytest.approx(seed["off"][1]) and abs(n["free_fall_z_euler_m"] + 19.6) < 0.05
     assert n["hover_max_abs_state"] < 1e-12
     assert n["imbalance_turns"] > 2.5
@@ -177,7 +178,8 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"({two['imbalance_turns']:.1f} vòng), `y = {y_imb:.2f} m`, `z = {z_imb:.2f} m`",
                                  f"= {two['imbalance_moment_Nm'] * 1e4:.2f}·10⁻⁴ N·m",
                                  f"trả về `{two['hover_class']}`", f"trôi {two['position_offset_drift_m']:.0f} m",
-                                 f"tới khoảng {two['validity_largest_tilt_10pct_rad']:.1f} rad"]
+                                 f"tới khoảng {two['validity_largest_tilt_10pct_rad']:.1f} rad",
+                                 f"không lệch ngang, bay {two['validity_horizon_s']:g} s"]
     # the imbalance turns the drone the negative way: M = (F2 − F1) d < 0 with F1 = 1.01 mg/2
     assert two["imbalance_moment_Nm"] < 0 and two["imbalance_theta_ddot"] < 0 and two["imbalance_final_y_z_theta"][2] < 0
     assert 1e-16 < two["matches_seed_code"] < 1e-14  # the text: "cỡ 10⁻¹⁵ m"

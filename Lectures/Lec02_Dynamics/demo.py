@@ -25,6 +25,7 @@ T, DT = 2.0, 1e-3
 X_MAX = np.array([0.5, 0.5, 0.3, 1.0, 1.0, 3.0])
 TILTS = np.array([0.05, 0.15, 0.3, 0.5, 0.7, 0.9, 1.1, 1.3])
 OFFSETS = np.array([0.0, 0.5, 1.0, 2.0])
+VALIDITY_T = 2.0  #: s, length of each closed-loop flight of the validity map
 
 
 def open_loop_runs(model, method="euler"):
@@ -77,7 +78,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               "Exact balance F = mg with theta = 0 is an equilibrium, and an unstable one: a small velocity or "
               "tilt error makes the state drift away on the nonlinear model itself (a sideways velocity v0 at "
               "theta = 0 gives y = v0 t). The linearization agrees (a repeated zero eigenvalue in a Jordan "
-              "block), but eigenvalues on the imaginary axis alone decide nothing for the nonlinear system. A "
+              "block), but when the rightmost eigenvalue is on the imaginary axis (here all six are 0) the "
+              "eigenvalues alone decide nothing for the nonlinear system. A "
               "pure position offset does not drift: "
               f"every position is an equilibrium (drift {res.numbers['position_offset_drift_m']:.1g} m in 2 s)."),
         Claim(2, "Lệch 1%: drone xoay và văng đi",
@@ -117,7 +119,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     # -- figure 3: validity of the linearization ------------------------------------------
     Q, R = bryson(X_MAX, np.minimum(model.u_max - u_eq, u_eq))
     K = lqr(A, B, Q, R).K
-    vm = validity_map(model, K, TILTS, OFFSETS, T=2.0, dt=2e-3, scale=X_MAX)
+    vm = validity_map(model, K, TILTS, OFFSETS, T=VALIDITY_T, dt=2e-3, scale=X_MAX)
     # and the static one: how wrong is the linear f at a tilted state? Split it into its two terms.
     static, static_cos, static_sin, demand = [], [], [], []
     for th in TILTS:
@@ -129,6 +131,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         static.append(np.linalg.norm(gap) / np.linalg.norm(exact))
         static_sin.append(abs(gap[3]) / np.linalg.norm(exact))  # g (theta - sin theta), horizontal
         static_cos.append(abs(gap[4]) / np.linalg.norm(exact))  # g (1 - cos theta), vertical
+    res.numbers["validity_horizon_s"] = VALIDITY_T
     res.numbers["validity_largest_tilt_10pct_rad"] = vm.largest_tilt_within(0.1)
     res.numbers["validity_error_by_tilt"] = dict(zip([f"{t:.2f}" for t in TILTS], vm.error[:, 0].tolist()))
     res.numbers["static_error_by_tilt"] = dict(zip([f"{t:.2f}" for t in TILTS], static))
@@ -149,11 +152,11 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a1.grid(False)
     a1.set_xlabel("góc nghiêng ban đầu θ0 [rad]")
     a1.set_ylabel("lệch ngang ban đầu y0 [m]")
-    a1.set_title("Vòng kín LQR 2 s: phi tuyến vs tuyến tính")
+    a1.set_title(f"Vòng kín LQR {VALIDITY_T:g} s: phi tuyến vs tuyến tính")
     fig.colorbar(im, ax=a1, label="max‖(x_nl − x_lin)/x_max‖ / max‖x_lin/x_max‖ [%]")
-    a2.plot(TILTS, vm.error[:, 0] * 100, "o-", label="vòng kín LQR, 2 s (y0 = 0)")
+    a2.plot(TILTS, vm.error[:, 0] * 100, "o-", label=f"vòng kín LQR, {VALIDITY_T:g} s (y0 = 0)")
     a2.plot(TILTS, np.array(static) * 100, "s--", label="sai số tuyến tính hóa của f: ‖f(x,u*) − A x‖/‖f‖ tại θ0")
-    a2.plot(TILTS, np.array(static_cos) * 100, "^:", label="phần dọc g(1 − cos θ0)")
+    a2.plot(TILTS, np.array(static_cos) * 100, "^:", label="phần đứng g(1 − cos θ0)")
     a2.plot(TILTS, np.array(static_sin) * 100, "v:", label="phần ngang g(θ0 − sin θ0)")
     a2.axhline(10, color="gray", ls=":", label="ngưỡng 10 %")
     a2.set_xlabel("θ0 [rad]")

@@ -53,7 +53,8 @@ CAPTIONS = {
     "lec02_filmstrip.png": "The 1 % imbalance as a film strip: one frame every 0.1 s (yellow = last).",
     "lec02_validity.png": "Where the linearization can be trusted: relative error of the linear model against "
                           "the nonlinear one under LQR, over initial tilt and lateral offset, and along the "
-                          "tilt axis.",
+                          "tilt axis beside the pointwise error of the linear f and its vertical (1 − cos θ) and "
+                          "horizontal (θ − sin θ) parts.",
     "lec03_openloop_vs_p.png": "A constant wind on a double integrator: open loop drifts away, P oscillates, PD "
                                "settles with a static offset w/kp, PID reaches the target.",
     "lec03_p_only.png": "P only: an undamped oscillation about r + w/kp = 1.075 m, so the printed p(8 s) is not "
