@@ -34,6 +34,12 @@ WRONG = [
     # PI without damping: s³ + 9 s + 4 is unstable, so p(20 s) is no "steady-state error" — the grader says so
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=9.0, ki=4.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "unstable"),
+    # a PID whose k_i is too small: its error is still shrinking at 20 s, not a PD's constant offset
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=9.0, ki=0.5, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "raise k_i"),
+    # an overdamped PD still creeping towards its rest point: not "oscillating", and more damping would not help
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=0.5, kd=3.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "overdamped"),
     (4, "kd_for_damping", "import numpy as np\ndef kd_for_damping(kp, zeta, m=1.0):\n    return zeta * np.sqrt(kp * m)\n",
      "2ζω_n"),
     (4, "overshoot_pct", "import numpy as np\ndef overshoot_pct(zeta):\n"

@@ -187,7 +187,13 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"dừng ở `{three['pd_final_m']:.4f}`", f"`e_∞ = {1 - three['pd_final_m']:.3f}` m",
                                  f"PID (`k_i = 2`) dừng ở `{three['pid_final_m']:.4f}`",
                                  f"(như bản tóm tắt) | {three['amplitude_ratio_after_40s']['semi_implicit']:.3f} |",
-                                 f"ζ = 1/√2 ≈ {three['position_only_lqr_zeta']['1']:.2f}"]
+                                 f"ζ = 1/√2 ≈ {three['position_only_lqr_zeta']['1']:.2f}",
+                                 f"`w·T·dt/2 = {three['openloop_minus_formula_m'] * 1000:.0f} mm`",
+                                 f"`σ = k_p τ/2 = {three['hold_delay_growth_rate_per_s']:.2f}` 1/s",
+                                 f"`×e^{{0.36}} ≈ {three['hold_delay_growth_over_36s']:.2f}`"]
+    # semi-implicit free drift: p_N = w dt² N(N+1)/2 = w T²/2 + w T dt/2; the hold's delay T/2 explains RK4's growth
+    assert three["openloop_minus_formula_m"] == pytest.approx(0.3 * 8.0 * 0.01 / 2, rel=1e-6)
+    assert three["hold_delay_growth_over_36s"] == pytest.approx(three["amplitude_ratio_after_40s"]["rk4"], rel=0.01)
     # a cost on the position alone is damped for every r > 0 (here r = 1 and 10⁻⁴), and r = 1 gives u = −p − √2 v
     assert all(z == pytest.approx(2 ** -0.5, rel=1e-9) for z in three["position_only_lqr_zeta"].values())
     assert three["position_only_lqr_K_r1"] == pytest.approx([1.0, 2 ** 0.5], rel=1e-9)

@@ -60,6 +60,12 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         pm = run(p_controller(), method=method, T=40.0).state("p") - center
         amp[method] = float(np.max(np.abs(pm[-400:])) / np.max(np.abs(pm[:400])))
     res.numbers["amplitude_ratio_after_40s"] = amp
+    # the 10 ms hold is a delay tau = dt/2: k_p p(t - tau) ~ k_p p - k_p tau v, a negative damping that grows the
+    # swing as exp(sigma t), sigma = k_p tau/2, between the first and the last 4 s windows (36 s apart)
+    sigma = KP * (DT / 2) / 2
+    res.numbers["hold_delay_growth_rate_per_s"] = sigma
+    res.numbers["hold_delay_growth_over_36s"] = float(np.exp(36.0 * sigma))
+    res.numbers["openloop_minus_formula_m"] = open_loop.final[0] - 0.5 * WIND * T**2  # = w T dt/2 (first order)
     pd = run(p_controller(kd=2 * np.sqrt(KP)), T=20.0)
     pid = run(p_controller(kd=2 * np.sqrt(KP), ki=2.0), T=20.0)
     res.numbers["pd_final_m"], res.numbers["pid_final_m"] = pd.final[0], pid.final[0]
@@ -107,12 +113,13 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     ax.plot(open_loop.t, open_loop.state("p"), label="open loop (u = 0)")
     ax.plot(p_only.t, p, label=f"P, kp = {KP:g} 1/s²")
     ax.plot(pd.t, pd.state("p"), label="PD (kd = 2√kp = 4 1/s)")
-    ax.plot(pid.t, pid.state("p"), label="PID (ki = 2 1/s³)")
+    ax.plot(pid.t, pid.state("p"), label="PID (PD + ki = 2 1/s³)")
     ax.axhline(TARGET, color="k", lw=0.8, ls="--", label="đích r = 1 m")
     ax.set_ylim(-0.5, 3.0)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("vị trí p [m]")
-    ax.set_title("Gió 0.3 m/s², khối lượng 1 kg, bán ẩn dt = 10 ms: open loop trôi; P dao động; PD lệch w/kp; PID về đích",
+    ax.set_title("Gió 0.3 m/s², khối lượng 1 kg, Euler bán ẩn dt = 10 ms: open loop trôi; P dao động; PD lệch w/kp; "
+                 "PID về đích",
                  fontsize=8)
     ax.legend(loc="upper right", fontsize=7)
     res.figures.append(save_figure(fig, out_dir, "lec03_openloop_vs_p.png"))
@@ -125,14 +132,15 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a1.set_xlabel("t [s]")
     a1.set_ylabel("vị trí p [m]")
     a1.legend(fontsize=7)
-    a1.set_title("P thuần: dao động quanh 1.075 m, không dừng")
+    a1.set_title(f"P thuần: dao động quanh 1.075 m, không dừng\n(kp = {KP:g} 1/s², gió {WIND:g} m/s², "
+                 "Euler bán ẩn dt = 10 ms)", fontsize=9)
     for method, label in (("semi_implicit", "Euler bán ẩn (như bản tóm tắt)"), ("euler", "Euler hiện"),
                           ("rk4", "RK4 + giữ u 10 ms (ZOH)")):
         tr = run(p_controller(), method=method, T=40.0)
         a2.plot(tr.t, tr.state("p"), label=label, lw=0.8)
     a2.set_xlabel("t [s]")
     a2.set_ylabel("vị trí p [m]")
-    a2.set_title("Cùng hệ P thuần, 3 bộ tích phân, dt = 10 ms, 40 s")
+    a2.set_title("Cùng hệ P thuần, 3 bộ tích phân số, dt = 10 ms, 40 s")
     a2.legend(fontsize=7)
     res.figures.append(save_figure(fig, out_dir, "lec03_p_only.png"))
     return res

@@ -14,5 +14,6 @@ def euler_growth_per_step(kp, dt):
 
 
 def make_controller(dt):
-    # ω_n = 3 rad/s, ζ = 1, k_i small enough to keep the loop well damped
+    # ω_n = 3 rad/s, ζ = 1; k_i = 4 puts the poles at −1, −1, −4: well damped, and fast enough to clear the
+    # offset within the 20 s (k_i < k_p k_d = 54 is only the stability limit)
     return PID(kp=9.0, ki=4.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)

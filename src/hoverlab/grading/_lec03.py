@@ -38,14 +38,24 @@ def check_controller(fn):
     if not np.all(np.isfinite(p)):
         raise Wrong("the position became NaN")
     err = float(p[-1] - TARGET)
-    # an oscillating loop has no steady state: say so first, or its p(20 s) would read as an "offset"
-    swing = float(np.ptp(p[-200:]))
+    # a loop still moving has no steady state: say so first, or its p(20 s) would read as an "offset"
+    last = p[-200:]
+    swing = float(np.ptp(last))
     if swing > 5e-3:
         growing = swing > 1.5 * float(np.ptp(p[-400:-200]))
+        steps = np.diff(last)
+        if not growing and (np.all(steps >= 0) or np.all(steps <= 0)):
+            raise Wrong(f"still creeping over the last 2 s (moved {swing:.3f} m without oscillating): a slow "
+                        "closed-loop pole: k_d too large for k_p (overdamped), or k_i too small")
         raise Wrong(f"still oscillating over the last 2 s (peak-to-peak {swing:.3f} m, "
                     f"{'growing: the closed loop is unstable' if growing else 'not yet settled'}): "
                     "add damping (k_d) or lower k_i")
     if abs(err) > 5e-3:
+        err_10s = float(p[int(round(10.0 / DT))] - TARGET)
+        if abs(err) < 0.99 * abs(err_10s):  # still shrinking: a slow pole, not a constant offset
+            raise Wrong(f"error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m), still shrinking (p(10 s) − 1 = "
+                        f"{err_10s:+.4f} m): a slow closed-loop pole; with a PID, k_i too small (the slow pole is "
+                        "near −k_i/k_p): raise k_i, keeping k_i < k_p k_d")
         hint = " — the wind holds p past the target, as it does a PD (offset w/k_p): add integral action" \
             if err > 0 else ""
         raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
