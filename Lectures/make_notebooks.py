@@ -92,7 +92,8 @@ def wind(kp, kd, ki, dt):
 @interact(kp=FloatSlider(min=1, max=25, step=1, value=9.0), kd=FloatSlider(min=0, max=14, step=0.5, value=6.0))
 def pd(kp, kd):
     A, B = np.array([[0, 1], [-kp, -kd]]), np.array([[0], [kp]])
-    sr = step_response(A, B, T=6.0)  # exact (ZOH) step response of the unit mass, 6 s
+    # exact (ZOH) step response of the unit mass: a 6 s horizon, doubled until a stable response has settled
+    sr = step_response(A, B, T=6.0)
     lam = np.linalg.eigvals(A)
     zeta = kd / (2 * np.sqrt(kp))
     what = f"quá điều chỉnh {sr.metrics.overshoot:.1f} %" if kd > 0 else "P thuần: dao động không tắt"

@@ -246,6 +246,16 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                      f"nhanh hơn critical ({four['critical']['settling_2pct_s']:.2f} s)",
                                      f"| clamp | {four['windup_overshoot_pct']['clamp']:.0f} % |",
                                      f"| back-calculation | {four['windup_overshoot_pct']['back_calculation']:.0f} % |"]
+    # the other damping-table cells, the coarse grid's (wrong) optimum, the gain margin and the checklist's zetas
+    quotes["Lec04_Stability_PD"] += [f"| {four['critical']['seed_print_overshoot']:+.3f} |",
+                                     f"`k_d = {four['under']['kd']:g}`, ζ = {four['under']['zeta']:.2f} |",
+                                     f"`k_d = {four['over']['kd']:g}`, ζ = {four['over']['zeta']:.2f} |",
+                                     f"bước 0.025 cho {four['fastest_settling_zeta_coarse']:.1f}",
+                                     f"dự trữ biên {'∞' if np.isinf(float(four['pd_gain_margin'])) else 'finite'}",
+                                     f"ζ ≈ {four['fastest_settling_zeta']:.2f} cho thời gian xác lập 2 % ngắn nhất",
+                                     f"dải 5 %: ζ ≈ {four['fastest_settling_zeta_formula_5pct']:.2f}"]
+    if "trùng tới từng bit" in (root / "Lec04_Stability_PD" / "README.md").read_text():
+        assert four["matches_seed_code"] == 0.0
     # the continuous gain in a 500 Hz controller is unstable, and the LQG estimator's transient is what
     # makes its y undershoot (full-state LQR barely does)
     assert n[5]["continuous_K_500hz_spectral_radius"] > 1

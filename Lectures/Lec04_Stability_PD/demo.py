@@ -24,7 +24,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 DT, T, KP = 0.01, 6.0, 9.0  # s, s, 1/s^2 (unit mass: the gains are accelerations per metre)
 CASES = [(1.5, "under"), (6.0, "critical"), (14.0, "over")]
 WIND = 0.3  # m/s^2, the constant push of Lecture 3
-#: the Lyapunov example: a pendulum held upright by a PD whose torque saturates at U_LIMIT
+#: the Lyapunov example: a pendulum held upright by a PD whose torque saturates at PEND.u_limit (N*m)
 PEND = PendulumParams(mass=1.0, length=1.0, gravity=9.81, damping=0.0, u_limit=5.0)
 PEND_KP, PEND_KD = 20.0, 6.0  # N*m/rad, N*m*s/rad
 
@@ -56,7 +56,7 @@ def tracking_run(ki, setpoint, T=12.0):
 
 
 def pendulum_upright_pd(t, x):
-    """Torque (N*m) holding the pendulum upright (theta = pi); the model clips it to |u| <= U_LIMIT."""
+    """Torque (N*m) holding the pendulum upright (theta = pi); the model clips it to |u| <= PEND.u_limit."""
     return -PEND_KP * (x[..., 0:1] - np.pi) - PEND_KD * x[..., 1:2]
 
 
@@ -172,7 +172,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               "; ".join(f"kd = {numbers[n]['kd']:g}: {numbers[n]['class']}" for _, n in CASES) +
               "; kd = 0: " + classify(closed_loop(0.0)[0]).value, Verdict.HOLDS),
         Claim(4, "Khâu I: khử lệch tĩnh, giá phải trả là windup",
-              f"overshoot without saturation {numbers['unsaturated_overshoot_pct']:.0f} %; with |u| <= 2: " +
+              f"overshoot without saturation {numbers['unsaturated_overshoot_pct']:.0f} %; with |u| <= 2 N: " +
               ", ".join(f"{a} {v:.0f} %" for a, v in numbers["windup_overshoot_pct"].items()) +
               f"; steady error under the wind: PD {errors['PD, bước']:+.4f} m, PID {errors['PID, bước']:+.4f} m",
               Verdict.HOLDS,
