@@ -66,6 +66,16 @@ CAPTIONS = {
                         "band, below ζ = 1).",
     "lec04_windup.png": "Integrator windup: PID (kp 9, ki 4, kd 6) on a 1 kg mass, unsaturated (dashed) and with "
                         "|u| ≤ 2 N without anti-windup, with clamping and with back-calculation; right, the input.",
+    "lec04_integral.png": "Integral action on a 1 kg mass under a constant wind w (kp 9, kd 6, PID with ki 4): after a "
+                          "1 m step PD keeps the steady-state error −w/kp and PID removes it; on a ramp r = a·t PD "
+                          "lags by (kd·a − w)/kp and PID tracks it.",
+    "lec04_margins.png": "Bode plot of the PD loop L(s) = (kd s + kp)/s² (kp 9, kd 6): the gain crossover ωc, the "
+                         "phase margin 180° + ∠L(jωc) and the delay it tolerates, PM/ωc; the phase stays above "
+                         "−180° at every ω > 0, so the gain margin is infinite.",
+    "lec04_lyapunov.png": "Inverted pendulum held upright by a PD whose torque saturates below mgl: the region of "
+                          "attraction from 6 s simulations on a grid of starts, and the Lyapunov estimate (the "
+                          "largest ellipse V = δxᵀPδx = c, P from the linearization, with V̇ < 0 inside except at the "
+                          "upright) lying inside it.",
     "lec05_stiff.png": "The course's LQR loop (Euler, dt = 2 ms) blows up: |1 + λ dt| > 1 per step for the "
                        "stiff attitude mode. The corrected version (Radau with the continuous K, or a discrete "
                        "LQR at 500 Hz) returns to 0.",
