@@ -37,6 +37,9 @@ WRONG = [
     # a PID whose k_i is too small: its error is still shrinking at 20 s, not a PD's constant offset
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=9.0, ki=0.5, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "raise k_i"),
+    # a high-gain PD passes the 5 mm tolerance (offset 0.3/100 = 3 mm) but keeps a steady error: no integral term
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=100.0, kd=20.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "no integral action"),
     # an overdamped PD still creeping towards its rest point: not "oscillating", and more damping would not help
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=0.5, kd=3.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "overdamped"),

@@ -59,7 +59,22 @@ def check_controller(fn):
         hint = " — the wind holds p past the target, as it does a PD (offset w/k_p): add integral action" \
             if err > 0 else ""
         raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
-    return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind"
+    _check_integral_action(fn)
+    return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind, and u integrates a held error"
+
+
+def _check_integral_action(fn, error=1e-3, T=20.0):
+    """'No steady-state error' means infinite gain at zero frequency: a fresh controller held ``error`` m
+    below the target must keep raising u. A high-gain PD passes the 5 mm tolerance but not this."""
+    ctrl = fn(DT)
+    x = np.array([TARGET - error, 0.0])
+    u = [float(np.ravel(ctrl(k * DT, x))[0]) for k in range(int(round(T / DT)) + 1)]
+    if not np.all(np.isfinite(u)):
+        raise Wrong("held at a constant state, your controller returned NaN or inf")
+    if u[-1] - u[1] <= 1e-6:
+        raise Wrong(f"no integral action: held {1e3 * error:g} mm below the target for {T:g} s, u goes from "
+                    f"{u[1]:.4f} N to {u[-1]:.4f} N instead of growing; a PD meets the 5 mm tolerance with a large "
+                    "k_p, but its offset w/k_p is never 0 — 'no steady-state error' needs an integral term (k_i > 0)")
 
 
 EXERCISES = [

@@ -4,14 +4,15 @@ residual RL, domain randomization, and fast training.
 Registered ids (``import hoverlab.rl`` registers them; ``gymnasium.make`` finds them by the
 ``hoverlab/`` namespace too):
 
-* ``hoverlab/PlanarHover-v0`` — planar hover (``action_level`` motors / attitude / waypoint)
-* ``hoverlab/PlanarTrack-v0`` — planar circle tracking
-* ``hoverlab/QuadHover-v0`` — 3D hover
+* ``hoverlab/PlanarHover-v0`` — planar hover, the policy commands the motors; ``PlanarHoverAttitude-v0``
+  (it commands thrust and tilt to the attitude loop) and ``PlanarHoverWaypoint-v0`` (a position setpoint)
+* ``hoverlab/PlanarTrack-v0`` — planar circle tracking, with the same ``Attitude`` / ``Waypoint`` ids
+* ``hoverlab/QuadHover-v0`` — 3D hover, with the same ``Attitude`` / ``Waypoint`` ids
 * ``hoverlab/PlanarHoverLQ-v0`` — the linear-quadratic hover whose optimum is known exactly
 * ``hoverlab/QuadHoverLQ-v0`` — its 3D twin (12-D error state, four rotors)
 
 ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` gives the native
-:class:`HoverVectorEnv` for the first three.
+:class:`HoverVectorEnv` for the nine flight-stack ids.
 """
 
 from ._baselines import evaluate as evaluate, evaluate_batch as evaluate_batch, lqr_gain as lqr_gain
