@@ -203,7 +203,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                             f"t = {n[5]['seed_euler_nonfinite_step'] * 0.002:.3f} s",
                             f"{n[5]['euler_max_stable_dt_s'] * 1e6:.0f} µs`",
                             f"(RK4: {n[5]['rk4_max_stable_dt_s'] * 1e6:.0f} µs)",
-                            f"`{lam[2][0]:.2f}`, `{lam[1][0]:.2f}` và `{lam[0][0]:.0f}` 1/s",
+                            f"`{lam[2][0]:.2f}`, `{lam[0][0]:.0f}` 1/s (vòng attitude) và `{lam[1][0]:.2f}` 1/s (kênh độ",
                             f"`{lam[3][0]:.2f} ± {abs(lam[3][1]):.2f}j`", f"`{lam[5][0]:.2f}`",
                             f"t = {n[5]['nonlinear_settle_2cm_s']:.2f} s",
                             f"{n[5]['lqr_peak_M_Nm'] * 1e3:.1f} mN·m", f"{n[5]['pole_placement_peak_M_Nm'] * 1e3:.3f} mN·m",
@@ -222,6 +222,9 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                             f"`t = {n[5]['hoverlab_diverged_at_s'] * 1e3:.0f} ms`",
                             f"`K[M, y] = {n[5]['K_seed'][1][0]:.1f}`, `K[M, vy] = {n[5]['K_seed'][1][3]:.2f}`",
                             "| " + " | ".join(f"{v:.1f}×" for v in n[5]["demand_ratio_bryson_fitted"]) + " |"]
+    # the Bryson poles the text names: −9.57 and −2.05 are the height loop's, −9.54 and −322 are not (attitude)
+    height = n[5]["bryson_height_poles"]
+    assert height == pytest.approx([lam[1][0], lam[5][0]], rel=1e-9) and lam[1][1] == lam[5][1] == 0
     # the two sigmas of the LQG demo are the y and z accelerations (equal), the third the angular one
     assert n[5]["lqg_process_accel_std"][0] == n[5]["lqg_process_accel_std"][1]
     quotes["Lec04_Stability_PD"] += [f"`ω_c = {n[4]['pd_crossover_rad_s']:.2f} rad/s`",

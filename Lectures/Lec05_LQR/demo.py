@@ -1,5 +1,5 @@
 """Lecture 5 demo — LQR for the planar quadrotor: the seed's gain, why its simulation blows up, the Q/R
-trade-off, P as a value function, Bryson's rule against what the motors can give, controllability and
+trade-off, x'Px as the value function, Bryson's rule against what the motors can give, controllability and
 pole placement, LQR's guaranteed margins, and the Kalman filter + LQR = LQG.
 
 Run it:  python Lectures/Lec05_LQR/demo.py   (or: hoverlab lecture 5)
@@ -79,7 +79,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     bryson_lqr = lqr(A, Bw, Qb, Rb)
     demand_bryson = actuator_demand(bryson_lqr.K, X_MAX, np.zeros(2), lo, hi, ("dF", "M"), warn=False)
     fitted_lqr, rho, demand_fitted = scale_input_weight(A, Bw, Qb, Rb, X_MAX, np.zeros(2), lo, hi)
-    # 4. P as the value function
+    # 4. x'Px as the value function (P is its matrix)
     rng = np.random.default_rng(5)
     starts = rng.uniform(-1, 1, size=(12, 6)) * X_MAX
     predicted = np.array([bryson_lqr.cost_to_go(x) for x in starts])
@@ -122,6 +122,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         "seed_euler_nonfinite_step": nonfinite_step,
         "bryson_closed_loop_eigenvalues": [[z.real, z.imag] for z in np.sort_complex(bryson_lqr.closed_loop_eigenvalues)],
         "nonlinear_settle_2cm_s": settle_2cm,
+        # the height loop (z, vz) is decoupled at hover: its two poles, the others are lateral / attitude
+        "bryson_height_poles": sorted(np.linalg.eigvals((A - Bw @ bryson_lqr.K)[np.ix_([1, 4], [1, 4])]).real.tolist()),
     }
     res.numbers.update(theory_sections(plt, out_dir, model, A, Bw, bryson_lqr, Qb, Rb, res.figures))
     res.claims = [
@@ -138,8 +140,9 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               f"(|1 + λ dt| = {stab.amplification:.0f} > 1) and stops at t = {diverged_at} s; the seed's loop "
               f"overflows at step {nonfinite_step} (t = {nonfinite_step * 0.002:.3f} s)",
               Verdict.FAILS,
-              f"Forward Euler with dt = 2 ms is stable only for dt < {stab.max_stable_dt * 1e6:.0f} µs here (RK4: "
-              f"{zoh.max_stable_dt * 1e6:.0f} µs). Correct versions: a stiff solver (Radau) gives |x(4 s)| = "
+              f"Forward Euler is stable here only for dt <= 2/|λ| = {stab.max_stable_dt * 1e6:.0f} µs (RK4: "
+              f"{zoh.max_stable_dt * 1e6:.0f} µs), far below the seed's 2 ms. Correct versions: a stiff solver "
+              f"(Radau) gives |x(4 s)| = "
               f"{np.linalg.norm(exact.final):.2e}; a discrete LQR designed for a 500 Hz controller gives "
               f"{np.linalg.norm(sampled.final):.2e}; with Bryson weights the fastest pole is "
               f"{bryson_lqr.closed_loop_eigenvalues.real.min():.0f} 1/s, slow enough for Euler at 2 ms "
@@ -167,11 +170,11 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         for _ in range(12):
             x = x + 0.002 * (A @ x - Bw @ (K @ x))
             norms.append(np.linalg.norm(x / X_MAX))
-    a1.semilogy(np.arange(len(norms)) * 2, norms, "o-", color="C3", label="Euler hiện, K của bài")
+    a1.semilogy(np.arange(len(norms)) * 2, norms, "o-", color="C3", label="Euler hiện, K của bản tóm tắt")
     a1.legend(fontsize=7)
     a1.set_xlabel("t [ms]")
     a1.set_ylabel("‖x / x_max‖ [–]")
-    a1.set_title(f"Code của bài: Euler dt = 2 ms, |1+λdt| = {stab.amplification:.0f} mỗi bước")
+    a1.set_title(f"Code của bản tóm tắt: Euler dt = 2 ms, |1+λdt| = {stab.amplification:.0f} mỗi bước")
     a2.plot(exact.t, exact.state("x0"), label="y, Radau (K liên tục)")
     a2.plot(exact.t, exact.state("x1"), label="z, Radau (K liên tục)")
     a2.plot(sampled.t, sampled.state("x0"), "--", label="y, LQR rời rạc 500 Hz")
@@ -228,7 +231,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
 
     # figure: gain heat maps
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.2))
-    for ax, gain, title in ((axes[0], K, "K của bài (Q, R tùy chọn)"), (axes[1], bryson_lqr.K, "K theo Bryson")):
+    for ax, gain, title in ((axes[0], K, "K của bản tóm tắt (Q, R chọn tùy hứng)"),
+                            (axes[1], bryson_lqr.K, "K theo Bryson")):
         gain = np.where(np.abs(gain) < 1e-9 * np.abs(gain).max(), 0.0, gain)  # round-off of exact zeros
         scaled = np.abs(gain) * X_MAX / headroom[:, None]  # input used by each state at its maximum
         im = ax.imshow(np.log10(scaled + 1e-12), cmap="viridis", vmin=-4, vmax=3, aspect="auto")
@@ -251,7 +255,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a1.set_ylabel("cost mô phỏng ∫(xᵀQx + uᵀRu) dt [s]")
     a1.set_title("V(x) = xᵀPx là value function")
     idx = np.arange(2)
-    a2.bar(idx - 0.27, demand_seed.ratio, 0.27, label="Q, R của bài")
+    a2.bar(idx - 0.27, demand_seed.ratio, 0.27, label="Q, R của bản tóm tắt")
     a2.bar(idx, demand_bryson.ratio, 0.27, label="Bryson")
     a2.bar(idx + 0.27, demand_fitted.ratio, 0.27, label=f"Bryson, R×{rho:.2g}")
     a2.set_yscale("log")
@@ -332,7 +336,7 @@ def lqr_margins(plt, out_dir, A, Bw, bryson_lqr, figures):
     w = np.logspace(-2, 3, 2000)
     fig, ax = plt.subplots(figsize=(6, 5))
     circle = np.exp(1j * np.linspace(0, 2 * np.pi, 200))
-    ax.plot(-1 + circle.real, circle.imag, "k:", label="|1 + L| = 1 (vòng tròn quanh −1)")
+    ax.plot(-1 + circle.real, circle.imag, "k:", label="|1 + L| = 1 (đường tròn tâm −1, bán kính 1)")
     for j, name in ((0, "dF"), (1, "M")):
         label = "ΔF" if name == "dF" else name
         o = 1 - j
@@ -351,7 +355,7 @@ def lqr_margins(plt, out_dir, A, Bw, bryson_lqr, figures):
     ax.set_aspect("equal")
     ax.set_xlabel("Re L(jω) [–]")
     ax.set_ylabel("Im L(jω) [–]")
-    ax.set_title("Nyquist của LQR (Bryson), mô hình tuyến tính: không vào vòng tròn quanh −1\n"
+    ax.set_title("Nyquist của LQR (Bryson), mô hình tuyến tính: không vào bên trong đường tròn tâm −1\n"
                  "(nét mờ: nhánh ω < 0)", fontsize=9)
     ax.legend(fontsize=7, loc="lower left")
     figures.append(save_figure(fig, out_dir, "lec05_margins.png"))

@@ -73,8 +73,19 @@ CAPTIONS = {
                               "linear response, and the rotor thrusts (clipped at the motor limit f_max).",
     "lec05_tradeoff.png": "The Q/R trade-off: a larger R gives smoother but slower tracking, a smaller R reaches "
                           "the motor's moment limit.",
-    "lec05_gain_heatmap.png": "How much of the motors each gain asks for: log10 of the worst-case demand over "
-                              "|x| ≤ x_max divided by the headroom, for the course's weights and for Bryson's.",
+    "lec05_gain_heatmap.png": "How much of the motors each gain entry asks for: log10 of |K_ji|·x_max,i divided by "
+                              "input j's headroom, the share of it that state i uses at its maximum (a row's sum is "
+                              "the worst-case demand over |x| ≤ x_max), for the course's weights and for Bryson's.",
+    "lec05_pole_placement.png": "Pole placement at −2 … −4.5 1/s against Bryson LQR on the linearized planar "
+                                "quadrotor from x0 = [1 m, −0.5 m, 0, …]: positions, and the moment each uses (LQR's "
+                                "extra fast poles, the attitude loop's among them, cost far more moment).",
+    "lec05_margins.png": "Nyquist plot of Bryson LQR on the linear model, the loop broken at one input (ΔF or M) "
+                         "with the other closed: it stays outside the open disc of radius 1 centred at −1 "
+                         "(|1 + L| ≥ 1), hence a phase margin of at least 60°.",
+    "lec05_lqg.png": "LQG at 500 Hz on the linear model with white acceleration (process) noise: a Kalman filter "
+                     "on noisy motion capture of y, z, θ and the discrete LQR on its estimate, from "
+                     "x0 = [1, −0.5, 0, …] with the filter started at x̂(0) = 0; y measured, true and estimated "
+                     "against full-state LQR, and the unmeasured velocity vy with its estimate.",
     "lec05_bryson.png": "The value function is V(x) = xᵀPx (simulated cost against x0ᵀPx0 from random starts), and the "
                         "worst-case actuator demand of the course's weights, Bryson's, and Bryson's with R "
                         "scaled until it fits.",
