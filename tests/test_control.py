@@ -9,7 +9,7 @@ from hoverlab import HoverlabError
 from hoverlab.analysis import linearize
 from hoverlab.control import (PID, sampled_data_weights, ActuatorLimitWarning, StateFeedback, actuator_demand, bryson, lqr,
                               quadratic_cost)
-from hoverlab.models import DoubleIntegrator, LinearModel, PlanarQuadrotor
+from hoverlab.models import DoubleIntegrator, LinearModel, PlanarQuadrotor, Quadrotor, QuadrotorParams
 from hoverlab.sim import simulate, simulate_adaptive
 
 
@@ -51,6 +51,24 @@ def test_discrete_lqr_tends_to_continuous():
     np.testing.assert_allclose(np.diag(Qd), np.diag(Q) * 0.01, rtol=0.05)
     # ... plus the state cost that a held input builds up within the step, B'QB dt^3/3
     np.testing.assert_allclose(Rd, R * 0.01 + B.T @ Q @ B * 0.01**3 / 3, rtol=0.05)
+
+
+def test_discrete_lqr_solves_poles_near_the_unit_circle():
+    """The 3D Crazyflie at 50 Hz with R x 1e8 (the largest R hoverlab export's motor fit tries): SciPy's balanced
+    DARE solver fails to reorder; lqr still returns the DARE solution (residual and the stabilizing property)."""
+    quad = Quadrotor(QuadrotorParams.crazyflie())
+    A, B = linearize(quad, error_state=True)
+    _, u_eq = quad.equilibrium()
+    Q, R = bryson([0.3, 0.3, 0.3, 1, 1, 1, 0.3, 0.3, 0.5, 3, 3, 3], np.minimum(quad.u_max - u_eq, u_eq))
+    R = R * 1e8
+    res = lqr(A, B, Q, R, dt=0.02)
+    Ad, Bd, Qd, Rd, Nd = sampled_data_weights(A, B, Q, R, 0.02)
+    P = res.P
+    K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad + Nd.T)
+    residual = Ad.T @ P @ Ad - P - (Ad.T @ P @ Bd + Nd) @ K + Qd
+    assert np.max(np.abs(residual)) < 1e-8 * np.max(np.abs(P))
+    np.testing.assert_allclose(res.K, K, rtol=1e-12, atol=1e-15)
+    assert np.max(np.abs(res.closed_loop_eigenvalues)) < 1
 
 
 def test_cost_to_go_equals_simulated_cost():

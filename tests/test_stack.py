@@ -286,7 +286,7 @@ def test_cli_export_designs_for_the_loop_rate(tmp_path, capsys):
     _, u_eq = quad.equilibrium()
     x_max = np.array([0.3, 0.3, 0.3, 1, 1, 1, 0.3, 0.3, 0.5, 3, 3, 3])
     Q, R = bryson(x_max, np.minimum(quad.u_max - u_eq, u_eq - quad.u_min))
-    for rate in (500.0, 100.0):
+    for rate in (500.0, 100.0, 50.0):  # 50 Hz: SciPy's balanced DARE fails on the bisection's largest R
         assert main(["export", "--out", str(tmp_path / f"cf{rate:g}"), "--rate", f"{rate:g}", "--json"]) == 0
         doc = json.loads(capsys.readouterr().out)
         expected, rho, _ = scale_input_weight(A, B, Q, R, x_max, u_eq, quad.u_min, quad.u_max, dt=1 / rate)

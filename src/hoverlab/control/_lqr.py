@@ -80,7 +80,12 @@ def lqr(A, B, Q, R, dt: float | None = None) -> LQRResult:
     else:
         dt = scalar("dt", dt, unit="s", low=0.0, low_open=True)
         Ad, Bd, Qd, Rd, Nd = sampled_data_weights(A, B, Q, R, dt)
-        P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd, s=Nd)
+        try:
+            P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd, s=Nd)
+        except (np.linalg.LinAlgError, ValueError):
+            # SciPy's balancing can make the Schur reordering fail for poles close to the unit circle (a large
+            # R at a slow rate); the unbalanced pencil solves those cases
+            P = scipy.linalg.solve_discrete_are(Ad, Bd, Qd, Rd, s=Nd, balanced=False)
         K = np.linalg.solve(Rd + Bd.T @ P @ Bd, Bd.T @ P @ Ad + Nd.T)
         eig = np.linalg.eigvals(Ad - Bd @ K)
     return LQRResult(K, 0.5 * (P + P.T), eig, dt)
