@@ -293,3 +293,18 @@ def test_module_readme_has_the_flow():
     text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "README.md").read_text()
     assert "f(x,u) → open loop chết → feedback → PD → LQR (cầu sang RL)" in text
     assert "Tài liệu tham khảo" in text and "GLOSSARY.md" in text
+
+
+def test_lec05_rl_section_quotes_the_env_defaults():
+    """Lec05 §5 quotes the nonlinear envs' crash penalty and position limit and the residual wrapper's scale."""
+    import inspect
+    import pathlib
+
+    from hoverlab.rl import PlanarHoverEnv, ResidualWrapper
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec05_LQR" / "README.md").read_text()
+    env = PlanarHoverEnv()
+    assert f"`crash_penalty = {env.task.crash_penalty:g}`" in text
+    assert f"`position_limit` = {env.task.position_limit:g} m theo một trục" in text
+    scale = inspect.signature(ResidualWrapper).parameters["scale"].default
+    assert f"`clip(LQR(obs) + {scale:g}·a_agent, −1, 1)`" in text

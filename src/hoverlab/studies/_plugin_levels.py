@@ -128,7 +128,7 @@ class PluginResult:
 
     def table(self) -> str:
         """A Markdown table (Vietnamese headers) of the RMS errors and their ratio."""
-        rows = ["| bài | mức cắm | RMS danh nghĩa [mm] | RMS xe thực tế [mm] | tỉ lệ |", "|---|---|---|---|---|"]
+        rows = ["| nhiệm vụ | mức cắm | RMS danh nghĩa [mm] | RMS xe thực tế [mm] | tỉ lệ |", "|---|---|---|---|---|"]
         for task in self.rms:
             for lv in LEVELS:
                 nom, real = self.rms[task][lv]

@@ -18,9 +18,9 @@ from ._vehicle import FirmwareMotors, ImperfectState, RealisticVehicle
 
 #: the Bryson maxima of ``hoverlab export`` (m, m/s, rad, rad/s)
 EXPORT_X_MAX = np.array([0.3, 0.3, 0.3, 1, 1, 1, 0.3, 0.3, 0.5, 3, 3, 3], float)
-#: the start of every flight: 0.2 m off in x and y, 0.1 m low (error state, SI)
 #: plant, sensing and motor rate, Hz
 PLANT_HZ = 500.0
+#: the start of every flight: 0.2 m off in x and y, 0.1 m low (error state, SI)
 START = np.array([0.2, 0.2, -0.1] + [0.0] * 9)
 
 

@@ -14,7 +14,7 @@ from ..models import PlanarQuadrotor, PlanarQuadrotorParams, Quadrotor, Quadroto
 from ._common import bryson_weights, claim, cost, fly, peak_command_ratio, pyplot, recovered, save
 
 CONTROLLERS = ("lqr", "scheduled", "mpc")
-LABELS = {"lqr": "LQR + bão hòa", "scheduled": "gain scheduling", "mpc": "MPC (thrust + tilt)"}
+LABELS = {"lqr": "LQR + bão hòa", "scheduled": "gain scheduling", "mpc": "MPC (ràng buộc lực + góc nghiêng)"}
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ class ROAResult:
         for ax, c in zip(axes, CONTROLLERS):
             ax.imshow(self.recovered[c].T.astype(float), origin="lower", cmap="RdYlGn", vmin=0, vmax=1,
                       aspect="auto", extent=_extent(self.tilts, self.offsets))
-            ax.set_xlabel("nghiêng ban đầu [rad]")
+            ax.set_xlabel("góc nghiêng ban đầu [rad]")
             ax.set_ylabel("lệch ngang ban đầu [m]")
             ax.set_title(f"{LABELS[c]}: {100 * self.fraction(c):.0f} % về hover", fontsize=9)
             ax.grid(False)
@@ -83,8 +83,9 @@ class ROAResult:
         for c in CONTROLLERS:
             ax.semilogy(self.tilts, np.max(self.peak[c], axis=1), "o-", label=LABELS[c])
         ax.axhline(1.0, color="k", ls="--", lw=0.8, label="f_max")
-        ax.set_xlabel("nghiêng ban đầu [rad]")
+        ax.set_xlabel("góc nghiêng ban đầu [rad]")
         ax.set_ylabel("lực rotor lệnh lớn nhất / f_max")
+        ax.set_title("lệnh lớn nhất trên mọi lệch ngang ban đầu", fontsize=9)
         ax.legend(fontsize=7)
         name = {"planar": "phẳng", "3d": "3D"}.get(self.vehicle, self.vehicle)
         fig.suptitle(f"Miền hút (xe {name}): xanh = về hover (< 0.1 m, < 0.1 rad), đỏ = không về (rơi, lật hoặc "
