@@ -29,8 +29,8 @@ class RealisticVehicle:
     """The effects, in SI units. ``RealisticVehicle.nominal()`` turns every one off."""
 
     motor_tau: float = 0.03  #: first-order motor time constant, s
-    sensing_latency: float = 0.003  #: age of the state estimate, s
-    actuation_latency: float = 0.002  #: command -> motor, s
+    sensing_latency: float = 0.003  #: age of the state estimate, s (simulated as the nearest whole number of ticks)
+    actuation_latency: float = 0.002  #: command -> motor, s (simulated as the nearest whole number of ticks)
     pwm_bits: int = 8  #: resolution of the motor PWM (Crazyflie timers count to 255)
     curve_scale_std: float = 0.05  #: per-motor spread of the true PWM -> thrust curve (fraction)
     battery_full: float = 4.2  #: cell voltage at take-off, V
