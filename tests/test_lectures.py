@@ -101,6 +101,25 @@ def test_lec1_claims(claims):
     assert max(poles.real) == pytest.approx(-1.0, abs=1e-9)
 
 
+def test_lec1_vision_row_latency_is_in_samples():
+    """Lec01 §3.3: `MotionCapture(model, rate_hz=25, latency=2)` delays by 2 samples, i.e. 80 ms at 25 Hz."""
+    import pathlib
+
+    from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
+    from hoverlab.sensing import MotionCapture
+    from hoverlab.stack import flight_stack
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec01_Robotics" / "README.md").read_text()
+    assert "`MotionCapture(model, rate_hz=25, latency=2)` (`latency` đếm bằng mẫu: 2 mẫu ở 25 Hz = 80 ms)" in text
+    model = PlanarQuadrotor(PlanarQuadrotorParams.crazyflie())
+    log = flight_stack(model, sensors=[MotionCapture(model, rate_hz=25, latency=2)],
+                       waypoints=[(0.0, [0.5, 0.3])]).run(np.zeros(6), 0.5)
+    t, x = log["x"]
+    tm, z = log["pose_meas"]
+    k = int(np.argmin(np.abs(tm - 0.4)))  # the sample published at 0.4 s is the pose of 0.32 s
+    np.testing.assert_allclose(z[k, :2], x[int(np.argmin(np.abs(t - (tm[k] - 0.08)))), :2], atol=1e-12)
+
+
 def test_tour_table_prints_every_claim(capsys, tmp_path):
     assert cli(["lecture", "3", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

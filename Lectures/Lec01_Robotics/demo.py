@@ -5,8 +5,12 @@ Run it:  python Lectures/Lec01_Robotics/demo.py   (or: hoverlab lecture 1)
 It flies the full stack of the lecture (noisy motion capture and gyro, a Kalman filter, gusts), counts
 how often each block ran, lowers the attitude loop's rate until the drone flips (and predicts where
 from the eigenvalues of the sampled loop), flies one example policy at each of the three plug-in
-points, and rewrites the figures in ``figures/`` that README.md embeds. Only hoverlab's public API is
-used: edit anything and run it again.
+points, and runs a reduced plug-in study (the same hover at each level, nominal vs realistic vehicles).
+It rewrites three of the figures that README.md embeds (``lec01_loop_rates.png``,
+``lec01_plug_in_points.png``, ``lec01_sampled_attitude.png``) and writes the reduced study's
+``lec01_tour_plugin_levels.png`` beside them in ``figures/``; the README's ``lec01_plugin_levels.png`` is the
+full study's (``python -m hoverlab.studies``). Only hoverlab's public API is used: edit anything and run
+it again.
 """
 
 import pathlib

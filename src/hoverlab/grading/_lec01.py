@@ -25,8 +25,8 @@ def _radius(kp, kd, rate):
 def check_radius(fn):
     for kp, kd, rate in ((626.5, 35.0, 10.0), (626.5, 35.0, 20.0), (626.5, 35.0, 500.0), (9.0, 6.0, 2.0)):
         close(f"sampled_pd_spectral_radius({kp:g}, {kd:g}, {rate:g})", fn(kp, kd, rate), _radius(kp, kd, rate),
-              rtol=1e-6, hint="discretize theta_ddot = alpha exactly (ZOH: Ad = [[1, T], [0, 1]], Bd = [T²/2, T]) "
-                              "and take max |eig(Ad - Bd K)|, K = [kp, kd]")
+              rtol=1e-6, hint="discretize theta_ddot = alpha exactly (ZOH: Ad = [[1, T], [0, 1]], the column "
+                              "Bd = [T²/2, T]ᵀ) and take max |eig(Ad - Bd K)|, K = [kp, kd]")
     return "matches the eigenvalues of the exact sampled loop (ρ(10 Hz) > 1: it flips)"
 
 
