@@ -211,6 +211,16 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                                             for v in validity.values()) + " |"]
     demand = n[2]["initial_command_over_fmax_by_tilt"]
     quotes["Lec02_Dynamics"] += [f"{demand['0.30']:.2f} `f_max` ở 0.3 rad", f"{demand['0.50']:.2f} `f_max` ở 0.5 rad"]
+    # the first command reaches f_max just below 0.3 rad; the y0 = 2 m row breaks only at small tilts
+    onset = n[2]["saturation_onset_tilt_rad"]
+    assert 0.15 < onset < 0.3 and demand["0.30"] > 1 > demand["0.15"]
+    far = n[2]["validity_error_by_tilt_offset_2m"]
+    tilted = [v for k, v in far.items() if float(k) >= 0.5]
+    assert far["0.05"] > 0.1 > max(tilted)
+    quotes["Lec02_Dynamics"] += [f"`θ0 ≈ {onset:.3f} rad`", f"({far['0.05'] * 100:.0f} % ở `θ0 = 0.05 rad`)",
+                                 f"chỉ còn {min(tilted) * 100:.0f}–{max(tilted) * 100:.0f} % (hàng `y0 = 2`",
+                                 "khối Jordan cỡ " + " và ".join(map(str, n[2]["hover_jordan_block_sizes"])) + ","]
+    assert sum(n[2]["hover_jordan_block_sizes"]) == 6
     lam = sorted(n[5]["bryson_closed_loop_eigenvalues"])
     quotes["Lec05_LQR"] += [f"λ = {n[5]['fastest_eigenvalue']:,.0f} 1/s".replace(",", " ").replace("-", "−"),
                             f"{-1 / n[5]['fastest_eigenvalue'] * 1e6:.0f} µs",

@@ -35,6 +35,17 @@ def open_loop_runs(model, method="euler"):
     return {k: simulate(model, np.zeros(6), u, T=T, dt=DT, method=method, clip=False) for k, u in cases.items()}
 
 
+def jordan_block_sizes_at_zero(A, tol=1e-9):
+    """Sizes of the Jordan blocks of a nilpotent ``A`` (all eigenvalues 0), largest first, from the ranks of
+    its powers: ``rank(A^(k-1)) - rank(A^k)`` blocks have size >= k."""
+    n = A.shape[0]
+    ranks = [n] + [np.linalg.matrix_rank(np.linalg.matrix_power(A, k), tol=tol) for k in range(1, n + 1)]
+    if ranks[-1] != 0:
+        raise ValueError("A is not nilpotent")
+    at_least = [ranks[k - 1] - ranks[k] for k in range(1, n + 1)] + [0]
+    return [k for k in range(n, 0, -1) for _ in range(at_least[k - 1] - at_least[k])]
+
+
 def draw_drone(ax, y, z, th, arm, color, scale=6.0):
     """The body as a bar of half-span ``arm`` (m, drawn ``scale`` times larger) with its thrust axis."""
     c, s = np.cos(th), np.sin(th)
@@ -59,11 +70,12 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     moment = float((u_imb[1] - u_imb[0]) * params.arm)
     # a pure position offset is another equilibrium: it stays where it is
     offset_run = simulate(model, x_eq + np.array([0.3, 0.2, 0, 0, 0, 0]), u_eq, T=T, dt=DT, clip=False)
+    jordan = jordan_block_sizes_at_zero(A)
     res.numbers = {
         "free_fall_z_euler_m": z_fall, "free_fall_z_exact_m": z_exact, "free_fall_z_rk4_m": rk4["off"].final[1],
         "euler_free_fall_error_m": z_fall - z_exact, "euler_error_formula_m": params.gravity * T * DT / 2,
         "hover_max_abs_state": float(np.max(np.abs(runs["hover"].x))),
-        "hover_class": classify(A).value,
+        "hover_class": classify(A).value, "hover_jordan_block_sizes": jordan,
         "position_offset_drift_m": float(np.max(np.abs(offset_run.x[:, :2] - offset_run.x[0, :2]))),
         "imbalance_final_y_z_theta": imb[:3].tolist(), "imbalance_turns": float(abs(imb[2]) / (2 * np.pi)),
         "imbalance_moment_Nm": moment, "imbalance_theta_ddot": moment / params.inertia,
@@ -77,8 +89,9 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         Claim(2, "Hover đúng: đứng yên", f"max |x| over 2 s = {res.numbers['hover_max_abs_state']:.2g}", Verdict.HOLDS,
               "Exact balance F = mg with theta = 0 is an equilibrium, and an unstable one: a small velocity or "
               "tilt error makes the state drift away on the nonlinear model itself (a sideways velocity v0 at "
-              "theta = 0 gives y = v0 t). The linearization agrees (a repeated zero eigenvalue in a Jordan "
-              "block), but when the rightmost eigenvalue is on the imaginary axis (here all six are 0) the "
+              "theta = 0 gives y = v0 t). The linearization agrees (eigenvalue 0 of multiplicity 6, in Jordan "
+              f"blocks of size {' and '.join(map(str, jordan))}), but when the rightmost eigenvalue is on the "
+              "imaginary axis (here all six are 0) the "
               "eigenvalues alone decide nothing for the nonlinear system. A "
               "pure position offset does not drift: "
               f"every position is an equilibrium (drift {res.numbers['position_offset_drift_m']:.1g} m in 2 s)."),
@@ -137,6 +150,11 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     res.numbers["static_error_by_tilt"] = dict(zip([f"{t:.2f}" for t in TILTS], static))
     res.numbers["static_cos_share_at_0.5"] = float(static_cos[3] / static[3])
     res.numbers["initial_command_over_fmax_by_tilt"] = dict(zip([f"{t:.2f}" for t in TILTS], demand))
+    # the first command is linear in the tilt: the tilt at which the rotor pushed up reaches f_max
+    up = K[:, 2] < 0
+    res.numbers["saturation_onset_tilt_rad"] = float(np.min((model.params.rotor_thrust_max - u_eq[up]) / -K[up, 2]))
+    res.numbers["validity_error_by_tilt_offset_2m"] = dict(zip([f"{t:.2f}" for t in TILTS],
+                                                               vm.error[:, list(OFFSETS).index(2.0)].tolist()))
     res.claims.append(Claim(2, "Dùng mô hình tuyến tính khi θ lớn là ngoài miền hợp lệ",
                             f"closed-loop linear vs nonlinear error < 10 % up to tilt "
                             f"{res.numbers['validity_largest_tilt_10pct_rad']:.2f} rad; "
