@@ -203,7 +203,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     # semi-implicit free drift: p_N = w dt² N(N+1)/2 = w T²/2 + w T dt/2; the hold's delay T/2 explains RK4's growth
     assert three["openloop_minus_formula_m"] == pytest.approx(0.3 * 8.0 * 0.01 / 2, rel=1e-6)
     assert three["hold_delay_growth_over_36s"] == pytest.approx(three["amplitude_ratio_after_40s"]["rk4"], rel=0.01)
-    # a cost on the position alone is damped for every r > 0 (here r = 1 and 10⁻⁴), and r = 1 gives u = −p − √2 v
+    # a cost on the position alone is damped for every ρ > 0 (R = ρ; here ρ = 1 and 10⁻⁴), and ρ = 1 gives u = −p − √2 v
     assert all(z == pytest.approx(2 ** -0.5, rel=1e-9) for z in three["position_only_lqr_zeta"].values())
     assert three["position_only_lqr_K_r1"] == pytest.approx([1.0, 2 ** 0.5], rel=1e-9)
     validity = n[2]["validity_error_by_tilt"]
@@ -288,6 +288,9 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     assert n[3]["pd_kp_times_error"] == pytest.approx(-0.3, abs=1e-6)
     lec3 = (root / "Lec03_Feedback" / "README.md").read_text()
     assert re.findall(r"k_p e = (−?)w", lec3) and set(re.findall(r"k_p e = (−?)w", lec3)) == {"−"}
+    # "hệ (có) quán tính" reads as an inertial frame or the glossary's first-order lag: the plant is a frictionless
+    # mass; the LQR input weight is ρ, not r (r is the target); certify's K_π is minus the policy's Jacobian
+    assert "quán tính" not in lec3 and "R = r`" not in lec3 and "K_π = −∂π/∂x" in lec3
     # the kind of error an order-of-magnitude slip makes: no "10⁻³ N·m" for the moment headroom
     assert "10⁻³` N·m" not in (root / "Lec05_LQR" / "README.md").read_text()
 

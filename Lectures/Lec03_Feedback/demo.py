@@ -71,13 +71,14 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     res.numbers["pd_final_m"], res.numbers["pid_final_m"] = pd.final[0], pid.final[0]
     # at rest k_p e + w = 0: the controller's push cancels the wind, so k_p e = -w
     res.numbers["pd_kp_times_error"] = KP * (TARGET - pd.final[0])
-    # a cost on the position alone (Q = diag(1, 0), R = r) is already damped: zeta = 1/sqrt(2) for every r > 0
+    # a cost on the position alone (Q = diag(1, 0), R = rho; the text's ρ, not the target r) is already damped:
+    # zeta = 1/sqrt(2) for every rho > 0
     A_open, B_open = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])  # p_ddot = u
     zeta = {}
-    for r in (1.0, 1e-4):
-        k = lqr(A_open, B_open, np.diag([1.0, 0.0]), np.array([[r]])).K[0]
-        zeta[f"{r:g}"] = float(k[1] / (2 * np.sqrt(k[0])))
-        if r == 1.0:
+    for rho in (1.0, 1e-4):
+        k = lqr(A_open, B_open, np.diag([1.0, 0.0]), np.array([[rho]])).K[0]
+        zeta[f"{rho:g}"] = float(k[1] / (2 * np.sqrt(k[0])))
+        if rho == 1.0:
             res.numbers["position_only_lqr_K_r1"] = k.tolist()
     res.numbers["position_only_lqr_zeta"] = zeta
     res.claims = [
