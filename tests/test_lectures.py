@@ -64,6 +64,23 @@ def test_lec4_claims(claims):
     assert 0.6 < n["fastest_settling_zeta"] < 0.9
     w = n["windup_overshoot_pct"]
     assert w["none"] > w["clamp"] and w["none"] > w["back_calculation"]
+    # the Lyapunov estimate {V < c} is the sublevel set with Vdot < 0 inside (a fine grid here, independent of
+    # the demo's sampling); the coarse simulation grid's first point with Vdot >= 0 is only an upper bound
+    from hoverlab.lectures import demo_module
+
+    demo = demo_module(4)
+    P, c = np.array(n["lyapunov_P"]), n["lyapunov_level_c"]
+    assert 0 < c < n["lyapunov_level_c_grid"]
+    th, om = np.meshgrid(np.linspace(-0.6, 0.6, 801), np.linspace(-2.0, 2.0, 801))
+    dx = np.stack([th.ravel(), om.ravel()], axis=-1)
+    x = dx + [np.pi, 0.0]
+    u = np.clip(demo.pendulum_upright_pd(0, x), -demo.PEND.u_limit, demo.PEND.u_limit)
+    V = np.einsum("ni,ij,nj->n", dx, P, dx)
+    v_dot = 2 * np.einsum("ni,ij,nj->n", dx, P, demo.Pendulum(demo.PEND).f(x, u))
+    edge = (np.abs(dx[:, 0]) == 0.6) | (np.abs(dx[:, 1]) == 2.0)
+    assert np.all(V[edge] > n["lyapunov_level_c_grid"])  # the box holds both ellipses
+    assert np.all(v_dot[(V < c) & (V > 0)] < 0)
+    assert np.any(v_dot[V < n["lyapunov_level_c_grid"]] >= 0)  # the grid's bound is too large
 
 
 def test_lec5_claims(claims):

@@ -131,17 +131,33 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     grid = np.stack([TH.ravel(), OM.ravel()], axis=-1)
     dx = grid - [np.pi, 0.0]
     V = np.einsum("...i,ij,...j->...", dx, P, dx)
-    u = np.clip(pendulum_upright_pd(0, grid), -PEND.u_limit, PEND.u_limit)
-    Vdot = 2 * np.einsum("...i,ij,...j->...", dx, P, pend.f(grid, u))
-    # largest level c with Vdot < 0 on {0 < V < c}: the first sampled point where Vdot >= 0 sets c
-    bad = (Vdot >= 0) & (np.linalg.norm(dx, axis=-1) > 1e-9)
-    c_level = float(np.min(V[bad]))
+
+    def v_dot(d):
+        """dV/dt = 2 dx' P f(x, u) on the nonlinear, saturated loop."""
+        x = d + [np.pi, 0.0]
+        u = np.clip(pendulum_upright_pd(0, x), -PEND.u_limit, PEND.u_limit)
+        return 2 * np.einsum("...i,ij,...j->...", d, P, pend.f(x, u))
+
+    # largest level c with Vdot < 0 on {0 < V < c}. The coarse simulation grid only bounds it from above
+    # (its lowest point with Vdot >= 0), so the level sets below that bound are sampled finely: with
+    # P = L L', V = |L' dx|^2, i.e. dx = L'^-1 r (cos a, sin a) has V = r^2; c is the last ring before the
+    # first one with a point where Vdot >= 0
+    bad = (v_dot(dx) >= 0) & (np.linalg.norm(dx, axis=-1) > 1e-9)
+    c_grid = float(np.min(V[bad]))
+    angles = np.linspace(0.0, 2 * np.pi, 1440, endpoint=False)
+    radii = np.sqrt(c_grid) * np.linspace(0.0, 1.0, 501)[1:]
+    rings = radii[:, None, None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    dx_fine = np.linalg.solve(np.linalg.cholesky(P).T, rings.reshape(-1, 2).T).T
+    bad_fine = v_dot(dx_fine).reshape(len(radii), len(angles)) >= 0
+    first_bad = int(np.argmax(bad_fine.any(axis=1))) if bad_fine.any() else len(radii)
+    c_level = float(radii[first_bad - 1] ** 2) if first_bad > 0 else 0.0
     sim = simulate(pend, grid, pendulum_upright_pd, T=6.0, dt=0.01, method="rk4")
     end = sim.final
     caught = (np.abs(np.angle(np.exp(1j * (end[:, 0] - np.pi)))) < 0.05) & (np.abs(end[:, 1]) < 0.05)
     inside = V < c_level
     numbers["lyapunov_P"] = P.tolist()
     numbers["lyapunov_level_c"] = c_level
+    numbers["lyapunov_level_c_grid"] = c_grid  # the simulation grid's upper bound (too large: Vdot >= 0 inside)
     numbers["roa_estimate_all_converge"] = bool(np.all(caught[inside]))
     numbers["roa_area_fraction_true"] = float(np.mean(caught))
     numbers["roa_area_fraction_lyapunov"] = float(np.mean(inside))
@@ -174,7 +190,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         Claim(4, "Khâu I: khử lệch tĩnh, giá phải trả là windup",
               f"overshoot without saturation {numbers['unsaturated_overshoot_pct']:.0f} %; with |u| <= 2 N: " +
               ", ".join(f"{a} {v:.0f} %" for a, v in numbers["windup_overshoot_pct"].items()) +
-              f"; steady error under the wind: PD {errors['PD, bước']:+.4f} m, PID {errors['PID, bước']:+.4f} m",
+              f"; error after 12 s under the wind: PD {errors['PD, bước']:+.4f} m, PID {errors['PID, bước']:+.4f} m",
               Verdict.HOLDS,
               "Clamping stops the integral while the output is saturated and the error pushes it further into "
               "saturation; back-calculation bleeds it by k_b (u_sat - u)."),
