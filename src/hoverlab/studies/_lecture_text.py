@@ -68,17 +68,19 @@ def _lec05(docs):
     over = max(math.ceil(1000 * (pk["mpc"] - 1.0)) / 10, 0.1)
     return f"""{LEC05}
 
-Ba giới hạn ở mục 3.4, đo bằng `hoverlab.studies` (chạy lại: `python -m hoverlab.studies`; CLI:
-`hoverlab realitygap`). Ba cách vá đều chạy được: `hoverlab.control.GainScheduled` (gain LQR thiết kế tại
-một lưới góc nghiêng rồi nội suy), `hoverlab.control.MPC` (QP thưa giải bằng OSQP, ràng buộc lực rotor
-`[0, f_max]` và góc nghiêng, warm-start, cost cuối = `P` của LQR nên khi không ràng buộc nào chạm nó
-*chính là* LQR), và chỉnh lại gain trên các xe ngẫu nhiên thực tế. Hai cách đầu cũng là policy baseline cho
-các môi trường ở mức `motors`: `hoverlab.rl.scheduled_policy(env)`, `hoverlab.rl.mpc_policy(env)`.
+Ba giới hạn ở mục 3.4, đo bằng `hoverlab.studies` (chạy lại cả ba: `python -m hoverlab.studies`; riêng
+khoảng cách thực tế của Lab 1 còn có CLI `hoverlab realitygap`). Ba cách vá đều chạy được:
+`hoverlab.control.GainScheduled` (gain LQR thiết kế tại một lưới góc nghiêng rồi nội suy),
+`hoverlab.control.MPC` (QP thưa giải bằng OSQP, ràng buộc lực rotor `[0, f_max]` và góc nghiêng, warm-start,
+cost cuối = `P` của LQR, nên khi trên cả tầm dự báo không ràng buộc nào bị chạm tới thì MPC *chính là* LQR),
+và chỉnh lại gain trên các xe ngẫu nhiên thực tế. Hai cách đầu cũng là policy baseline cho các môi trường ở
+mức `motors`: `hoverlab.rl.scheduled_policy(env)`, `hoverlab.rl.mpc_policy(env)`.
 
 ### Miền hút: LQR + bão hòa, gain scheduling, MPC
 
 Lưới góc nghiêng ban đầu × lệch ngang ban đầu, bay {rc.T:g} s, cả ba controller chạy {rc.rate_hz:g} Hz (MPC
-dự báo {rc.horizon} bước = {rc.horizon / rc.rate_hz:g} s, giới hạn góc nghiêng {rc.mpc_tilt_max:g} rad); "về hover" =
+dự báo {rc.horizon} bước = {rc.horizon / rc.rate_hz:g} s, giới hạn góc nghiêng {rc.mpc_tilt_max:g} rad; xe 3D: giới hạn đó
+đặt trên từng thành phần nghiêng `r_x`, `r_y` của rotation vector); "về hover" =
 lúc kết thúc cách đích < 0.1 m và nghiêng < 0.1 rad, và không lúc nào tụt quá 1 m dưới độ cao đích.
 
 | xe | số điểm | LQR + bão hòa | gain scheduling | MPC (ràng buộc lực + góc nghiêng) |
@@ -119,8 +121,9 @@ vị trí tính trên nửa sau chuyến bay (`t ≥ {gc.T / 2:g}` s):
 | xe thực tế (bộ kiểm tra), gain xuất ra | {g['realistic_cost']:.3g} | {1e3 * g['realistic_rms_m']:.0f} |
 | xe thực tế (bộ kiểm tra), gain chỉnh lại | {g['retuned_cost']:.3g} | {1e3 * g['retuned_rms_m']:.0f} |
 
-Với gain "tối ưu" này cost tăng ×{g['degradation']:.2f}. Chỉnh lại (nhân `R` đã tăng của export với
-{g['retune']['R_scale']:g}, biên vị trí Bryson với {g['retune']['position_scale']:g}: ứng viên tốt nhất trong lưới
+Với gain "tối ưu" này cost tăng ×{g['degradation']:.2f}. Chỉnh lại (làm lại đúng thủ tục của export với biên
+vị trí Bryson nhân {g['retune']['position_scale']:g} — hệ số tăng `R` cho vừa motor được tính lại trên `Q` mới — rồi
+nhân `R` đã tăng đó với {g['retune']['R_scale']:g}: ứng viên tốt nhất trong lưới
 {len(gc.R_scales)} × {len(gc.position_scales)}, chọn trên một bộ xe ngẫu nhiên khác) lấy lại
 {_pct(g['recovered_share'])} phần mất trên bộ kiểm tra. Phần lớn mất mát là sai trim (khối lượng, đường cong lực):
 gain xuất ra được thiết kế với R đã tăng (để motor không bão hòa), nên vị trí "mềm" và sai số xác lập lớn.
@@ -158,7 +161,8 @@ RMS sai lệch tính trên `t ≥ {cfg.settle:g}` s: cùng nhiệm vụ hover (x
 đường tròn (bán kính {cfg.radius:g} m, chu kỳ {cfg.period:g} s), giải bằng policy baseline của từng mức —
 waypoint (10 Hz, cascade PID của firmware bên dưới), attitude (bộ điều khiển vị trí 50 Hz, vòng attitude
 500 Hz bên dưới), motors (LQR 100 Hz xuất thẳng lực rotor) — trên mô hình danh nghĩa rồi trên xe "thực tế"
-của Lec 5 (motor quán tính bậc nhất, trễ đo/chấp hành, PWM, pin sụt, nhiễu/bias, khối lượng ±{spread}; {cfg.vehicles} xe).
+của Lec 5 (motor quán tính bậc nhất, trễ đo/chấp hành, PWM {cfg.vehicle.pwm_bits} bit qua đường cong PWM→lực lệch
+theo từng motor, pin sụt, nhiễu/bias, khối lượng ±{spread}; {cfg.vehicles} xe).
 
 {table}
 
