@@ -122,7 +122,9 @@ def lqr_qr(q_scale, r_scale, tilt):
     plt.ylabel("y [m], θ [rad]")
     plt.legend()
     peak = np.abs(tr.u @ [1, -1]).max()
-    plt.title(f"Q×{q_scale:.2g}, R×{r_scale:.2g}: max|F1−F2| = {peak:.3f} N")
+    limit = 2 * np.min(np.minimum(model.u_max - u_eq, u_eq))  # |F1 − F2| the rotors give with the total at hover
+    plt.title(f"Q×{q_scale:.2g}, R×{r_scale:.2g}: max|F1−F2| = {peak:.3f} N\\n"
+              f"mô hình tuyến tính, không cắt lực (motor: |F1−F2| ≤ {limit:.3f} N)", fontsize=10)
     plt.show()"""),
 }
 

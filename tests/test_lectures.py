@@ -240,6 +240,10 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     # the Bryson poles the text names: −9.57 and −2.05 are the height loop's, −9.54 and −322 are not (attitude)
     height = n[5]["bryson_height_poles"]
     assert height == pytest.approx([lam[1][0], lam[5][0]], rel=1e-9) and lam[1][1] == lam[5][1] == 0
+    # dF and M share the two rotors: at the corner where both rows peak, a rotor asks the sum of the two ratios
+    fit, rotor = n[5]["demand_ratio_bryson_fitted"], n[5]["demand_ratio_bryson_fitted_rotor"]
+    assert rotor == pytest.approx([fit[0] + fit[1]] * 2, rel=1e-9)
+    quotes["Lec05_LQR"] += [f"{max(rotor):.2f}× (= {fit[0]:.2f} + {fit[1]:.2f})"]
     # the two sigmas of the LQG demo are the y and z accelerations (equal), the third the angular one
     assert n[5]["lqg_process_accel_std"][0] == n[5]["lqg_process_accel_std"][1]
     quotes["Lec04_Stability_PD"] += [f"`ω_c = {n[4]['pd_crossover_rad_s']:.2f} rad/s`",

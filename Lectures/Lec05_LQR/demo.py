@@ -79,6 +79,10 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     bryson_lqr = lqr(A, Bw, Qb, Rb)
     demand_bryson = actuator_demand(bryson_lqr.K, X_MAX, np.zeros(2), lo, hi, ("dF", "M"), warn=False)
     fitted_lqr, rho, demand_fitted = scale_input_weight(A, Bw, Qb, Rb, X_MAX, np.zeros(2), lo, hi)
+    # each channel's headroom holds with the other at hover; dF and M share the two rotors, so check the rotors too
+    _, u_hover = model.equilibrium()
+    demand_fitted_rotor = actuator_demand(np.linalg.inv(model.mixer_matrix) @ fitted_lqr.K, X_MAX, u_hover,
+                                          model.u_min, model.u_max, warn=False)
     # 4. x'Px as the value function (P is its matrix)
     rng = np.random.default_rng(5)
     starts = rng.uniform(-1, 1, size=(12, 6)) * X_MAX
@@ -113,6 +117,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         "exact_final": exact.final.tolist(), "dlqr_500hz_final": sampled.final.tolist(),
         "demand_ratio_seed": demand_seed.ratio.tolist(), "demand_ratio_bryson": demand_bryson.ratio.tolist(),
         "bryson_R_scale_to_fit": rho, "demand_ratio_bryson_fitted": demand_fitted.ratio.tolist(),
+        "demand_ratio_bryson_fitted_rotor": demand_fitted_rotor.ratio.tolist(),
         "K_bryson": bryson_lqr.K.tolist(),
         "value_function_max_rel_error": float(np.max(np.abs(simulated - predicted) / predicted)),
         "nonlinear_final": nonlinear.final.tolist(),
@@ -159,7 +164,9 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               "The printed gain would saturate the motors at once on a Crazyflie-sized vehicle (this model). "
               "Bryson's rule ties the "
               "weights to units and limits, but per channel: every state at its maximum together still asks "
-              "too much, so hoverlab.control.scale_input_weight raises R until the worst corner fits."),
+              "too much, so hoverlab.control.scale_input_weight raises R until the worst corner fits "
+              "(each input on its own, the other at hover: dF and M share the rotors, so at the worst corner a rotor still "
+              f"asks {demand_fitted_rotor.ratio.max():.2f}x its headroom)."),
     ]
 
     # figure: the blow-up and the fixes
@@ -262,7 +269,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a2.axhline(1.0, color="C3", ls="--", label="đúng bằng khả năng")
     a2.set_xticks(idx, ["ΔF", "M"])
     a2.set_ylabel("yêu cầu xấu nhất / khả năng motor [–]")
-    a2.set_title("Gain đòi motor bao nhiêu (|x| ≤ x_max)")
+    a2.set_title("Gain đòi motor bao nhiêu (|x| ≤ x_max)\nmỗi input riêng, input kia ở hover", fontsize=10)
     a2.legend()
     res.figures.append(save_figure(fig, out_dir, "lec05_bryson.png"))
     res.claims += lqr_limits(out_dir, res)

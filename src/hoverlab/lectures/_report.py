@@ -39,7 +39,8 @@ CAPTIONS = {
     "lec05_tour_reality_gap.png": "Lab 1's reality gap: the exported Crazyflie LQR gain on the nominal model and on "
                                   "randomized realistic vehicles (motor lag, latency, PWM quantization and curve, "
                                   "battery sag, sensor noise and bias, mass +-10 %), and the retune that wins most "
-                                  "of the loss back.",
+                                  "of the loss back (the tour's reduced run: 2 vehicles, 1.5 s flights, a 2 x 2 "
+                                  "retune grid; the lecture's table is the full study's).",
     "lec01_tour_plugin_levels.png": "The same hover flown with the policy plugged in at each of Lecture 1's three "
                                     "levels (waypoint, attitude, motors), on the nominal model and on realistic "
                                     "vehicles: how much each level degrades (the tour's reduced run: 2 vehicles, "
@@ -104,7 +105,8 @@ CAPTIONS = {
                      "against full-state LQR, and the unmeasured velocity vy with its estimate.",
     "lec05_bryson.png": "The value function is V(x) = xᵀPx (simulated cost against x0ᵀPx0 from random starts), and the "
                         "worst-case actuator demand of the course's weights, Bryson's, and Bryson's with R "
-                        "scaled until it fits.",
+                        "scaled until it fits, each input (ΔF, M) on its own with the other at hover (both share "
+                        "the two rotors, so at the worst corner a rotor still asks more than its headroom).",
 }
 
 SEED_CLAIM_EXPLAINED = (
