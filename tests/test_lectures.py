@@ -56,7 +56,7 @@ def test_lec3_claims(claims):
 
 def test_lec4_claims(claims):
     n = claims[4]["numbers"]
-    assert n["matches_seed_code"] < 1e-12  # the engine's compiled step rounds (FMA) differently from NumPy
+    assert n["matches_seed_code"] == 0.0  # the text: "trùng tới từng bit" (the double integrator has no sin/cos)
     assert n["under"]["seed_print_overshoot"] == pytest.approx(0.443, abs=1e-3)
     assert n["under"]["overshoot_exact_pct"] == pytest.approx(n["under"]["formula_overshoot_pct"], rel=1e-3)
     assert n["critical"]["overshoot_exact_pct"] == 0.0

@@ -104,10 +104,10 @@ class ROAResult:
                       f"scheduled {peak['scheduled']:.3g}, MPC {peak['mpc']:.3g}",
                       "holds" if f[best] > f["lqr"] else "partly",
                       "LQR asks for thrusts far beyond the motors and the clipped command loses far starts; MPC "
-                      "keeps every command within [0, f_max] and its tilt bound; the tilt schedule knows that a "
-                      "tilted thrust also pushes sideways. MPC fell back to saturated LQR on "
-                      f"{self.mpc_stats['fallbacks']} of {self.mpc_stats['steps']} steps (infeasible tilt bound "
-                      "from a start already past it), counted, never silent.")]
+                      "keeps every command within [0, f_max], and its tilt bound whenever its QP is feasible; the "
+                      "tilt schedule knows that a tilted thrust also pushes sideways. MPC fell back to saturated "
+                      f"LQR on {self.mpc_stats['fallbacks']} of {self.mpc_stats['steps']} steps (infeasible tilt "
+                      "bound from a start already past it), counted, never silent.")]
         if self.aggressive:
             a = self.aggressive
             fixes = [c for c in ("scheduled", "mpc") if a["recovered"][c]]
