@@ -210,7 +210,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         ax.annotate("", (b + 0.005, 0.5), (a + 0.083, 0.5), arrowprops=dict(arrowstyle="->"))
     plug = [("thay planner → waypoint\n(an toàn nhất, tần số thấp)", 0.46, "C2"),
             ("thay position → F + θ setpoint\n(phổ biến nhất)", 0.59, "C1"),
-            ("thay attitude + mixer → lực motor\n(khó nhất, sim phải rất thật)", 0.72, "C3")]
+            ("thay attitude + mixer → lực rotor\n(khó nhất, sim phải rất thật)", 0.72, "C3")]
     for (text, xpos, color), height in zip(plug, (0.93, 0.76, 0.93)):
         ax.annotate(text, (xpos, 0.62), (xpos, height), ha="center", fontsize=8, color=color,
                     arrowprops=dict(arrowstyle="-|>", color=color, lw=2))
