@@ -257,6 +257,15 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"chỉ còn {min(tilted) * 100:.0f}–{max(tilted) * 100:.0f} % (hàng `y0 = 2`",
                                  "khối Jordan cỡ " + " và ".join(map(str, n[2]["hover_jordan_block_sizes"])) + ","]
     assert sum(n[2]["hover_jordan_block_sizes"]) == 6
+    # the closed loop breaks by saturation: unclipped, the same loops stay close at every tilt, and the two
+    # small tilts (no saturation) give the clipped numbers
+    free = n[2]["validity_error_unclipped_by_tilt"]
+    assert max(free.values()) == free["1.30"] < 0.05 and all(free[k] == pytest.approx(validity[k]) for k in ("0.05", "0.15"))
+    far_cmd = n[2]["initial_command_over_fmax_offset_2m_tilt_0.05"]
+    far_free = n[2]["validity_error_unclipped_offset_2m_tilt_0.05"]
+    assert far_cmd > 1 and far_free < 0.1 < far["0.05"]
+    quotes["Lec02_Dynamics"] += [f"không quá {free['1.30'] * 100:.1f} % tới tận 1.3 rad",
+                                 f"tới {far_cmd:.2f} `f_max` (không cắt lực: {far_free * 100:.1f} %)"]
     lam = sorted(n[5]["bryson_closed_loop_eigenvalues"])
     quotes["Lec05_LQR"] += [f"λ = {n[5]['fastest_eigenvalue']:,.0f} 1/s".replace(",", " ").replace("-", "−"),
                             f"{-1 / n[5]['fastest_eigenvalue'] * 1e6:.0f} µs",

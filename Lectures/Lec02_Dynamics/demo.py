@@ -12,9 +12,9 @@ import pathlib
 import numpy as np
 
 from hoverlab.analysis import classify, linearize, validity_map
-from hoverlab.control import bryson, lqr
+from hoverlab.control import StateFeedback, bryson, lqr
 from hoverlab.lectures import Claim, LectureResult, Verdict, format_result, pyplot, save_figure, seed_code
-from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
+from hoverlab.models import LinearModel, PlanarQuadrotor, PlanarQuadrotorParams
 from hoverlab.sim import simulate
 
 TITLE = "Dynamics — viết f(x, u)"
@@ -44,6 +44,17 @@ def jordan_block_sizes_at_zero(A, tol=1e-9):
         raise ValueError("A is not nilpotent")
     at_least = [ranks[k - 1] - ranks[k] for k in range(1, n + 1)] + [0]
     return [k for k in range(n, 0, -1) for _ in range(at_least[k - 1] - at_least[k])]
+
+
+def unclipped_departure(model, A, B, K, dx0):
+    """The validity map's metric for one start ``x* + dx0``, with the nonlinear loop's rotors not clipped
+    (no ``[0, f_max]``): what is left of the departure without saturation."""
+    x_eq, u_eq = model.equilibrium()
+    ref = simulate(LinearModel(A, B), dx0, StateFeedback(K), T=VALIDITY_T, dt=2e-3, check_stability=False)
+    nl = simulate(model, x_eq + dx0, StateFeedback(K, x_eq, u_eq), T=VALIDITY_T, dt=2e-3, clip=False,
+                  check_stability=False)
+    return float(np.max(np.linalg.norm((nl.x - x_eq - ref.x) / X_MAX, axis=-1))
+                 / np.max(np.linalg.norm(ref.x / X_MAX, axis=-1)))
 
 
 def draw_drone(ax, y, z, th, arm, color, scale=6.0):
@@ -98,7 +109,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         Claim(2, "Lệch 1%: drone xoay và văng đi",
               f"theta(2 s) = {imb[2]:.2f} rad ({res.numbers['imbalance_turns']:.1f} turns), y = {imb[0]:.2f} m, "
               f"z = {imb[1]:.2f} m", Verdict.HOLDS,
-              f"A 1 % difference is M = {moment:.3g} N*m, i.e. theta_ddot = {moment / params.inertia:.2f} rad/s^2."),
+              f"A +-1 % imbalance (F1 = 1.01 mg/2, F2 = 0.99 mg/2) is M = {moment:.3g} N*m, i.e. theta_ddot = "
+              f"{moment / params.inertia:.2f} rad/s^2."),
     ]
 
     # -- figure 1: trajectories ----------------------------------------------------------
@@ -155,13 +167,23 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     res.numbers["saturation_onset_tilt_rad"] = float(np.min((model.params.rotor_thrust_max - u_eq[up]) / -K[up, 2]))
     res.numbers["validity_error_by_tilt_offset_2m"] = dict(zip([f"{t:.2f}" for t in TILTS],
                                                                vm.error[:, list(OFFSETS).index(2.0)].tolist()))
+    # how much of the departure is saturation? The same two loops, the nonlinear one with its rotors unclipped
+    unclipped = [unclipped_departure(model, A, B, K, np.array([0, 0, th, 0, 0, 0])) for th in TILTS]
+    res.numbers["validity_error_unclipped_by_tilt"] = dict(zip([f"{t:.2f}" for t in TILTS], unclipped))
+    # 2 m to the side, barely tilted: the first command, and the departure with the rotors unclipped
+    far = np.array([2.0, 0, TILTS[0], 0, 0, 0])
+    res.numbers["initial_command_over_fmax_offset_2m_tilt_0.05"] = float(
+        np.max(u_eq - K @ far) / model.params.rotor_thrust_max)
+    res.numbers["validity_error_unclipped_offset_2m_tilt_0.05"] = unclipped_departure(model, A, B, K, far)
     res.claims.append(Claim(2, "Dùng mô hình tuyến tính khi θ lớn là ngoài miền hợp lệ",
                             f"closed-loop linear vs nonlinear error < 10 % up to tilt "
                             f"{res.numbers['validity_largest_tilt_10pct_rad']:.2f} rad; "
                             f"{vm.error[-1, 0] * 100:.0f} % at {TILTS[-1]:.1f} rad", Verdict.HOLDS,
-                            "Measured, not assumed: the approximation breaks with cos(theta) < 1 and with saturation "
-                            f"(the first rotor command is {demand[2]:.2f} f_max at 0.3 rad, "
-                            f"{demand[3]:.2f} f_max at 0.5 rad)."))
+                            "Measured, not assumed: the closed loop departs where the rotors saturate (the first "
+                            f"rotor command is {demand[2]:.2f} f_max at 0.3 rad, {demand[3]:.2f} f_max at 0.5 rad). "
+                            "The linear f misses g(1 - cos theta) of vertical acceleration, yet with the rotors "
+                            f"unclipped the departure stays at {max(unclipped) * 100:.1f} % or less up to "
+                            f"{TILTS[-1]:.1f} rad."))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
     im = a1.imshow(np.nan_to_num(vm.error.T * 100, nan=100), origin="lower", aspect="auto", cmap="magma_r",
                    vmin=0, vmax=100)
