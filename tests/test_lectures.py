@@ -339,8 +339,10 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     lec3 = (root / "Lec03_Feedback" / "README.md").read_text()
     assert re.findall(r"k_p e = (−?)w", lec3) and set(re.findall(r"k_p e = (−?)w", lec3)) == {"−"}
     # "hệ (có) quán tính" reads as an inertial frame or the glossary's first-order lag: the plant is a frictionless
-    # mass; the LQR input weight is ρ, not r (r is the target); certify's K_π is minus the policy's Jacobian
+    # mass; the LQR input weight is ρ, not r (r is the target); certify's K_π is minus the policy's Jacobian;
+    # one term for the unit circle, as in Lec01 ("đường tròn đơn vị")
     assert "quán tính" not in lec3 and "R = r`" not in lec3 and "K_π = −∂π/∂x" in lec3
+    assert "vòng tròn đơn vị" not in lec3 and "đường tròn đơn vị" in lec3
     # the kind of error an order-of-magnitude slip makes: no "10⁻³ N·m" for the moment headroom
     assert "10⁻³` N·m" not in (root / "Lec05_LQR" / "README.md").read_text()
 

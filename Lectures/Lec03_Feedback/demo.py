@@ -71,8 +71,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     res.numbers["pd_final_m"], res.numbers["pid_final_m"] = pd.final[0], pid.final[0]
     # at rest k_p e + w = 0: the controller's push cancels the wind, so k_p e = -w
     res.numbers["pd_kp_times_error"] = KP * (TARGET - pd.final[0])
-    # a cost on the position alone (Q = diag(1, 0), R = rho; the text's ρ, not the target r) is already damped:
-    # zeta = 1/sqrt(2) for every rho > 0
+    # a cost with no velocity term (Q = diag(1, 0); R = rho > 0 still weighs the force; the text's ρ, not the
+    # target r) is already damped: zeta = 1/sqrt(2) for every rho > 0
     A_open, B_open = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])  # p_ddot = u
     zeta = {}
     for rho in (1.0, 1e-4):

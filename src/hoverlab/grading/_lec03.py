@@ -56,7 +56,7 @@ def check_controller(fn):
             raise Wrong(f"error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m), still shrinking (p(10 s) − 1 = "
                         f"{err_10s:+.4f} m): a slow closed-loop pole; with a PID, k_i too small (the slow pole is "
                         "near −k_i/k_p): raise k_i, keeping k_i < k_p k_d")
-        hint = " — the wind holds p past the target, as it does a PD (offset w/k_p): add integral action" \
+        hint = " — the wind holds p past the target, as it does under a PD (offset w/k_p): add integral action" \
             if err > 0 else ""
         raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
     _check_integral_action(fn)
