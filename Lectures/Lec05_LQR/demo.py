@@ -159,7 +159,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               Verdict.HOLDS),
         Claim(5, "Q, R tùy hứng không gắn giới hạn vật lý (lỗi thường gặp)",
               f"worst case over |x| <= x_max: the seed's weights ask {demand_seed.ratio[1]:.0f}x the available "
-              f"moment; Bryson's {demand_bryson.ratio.max():.2f}x; Bryson with R x {rho:.3g} "
+              f"moment; Bryson's {demand_bryson.ratio.max():.2f}x; Bryson's with R x {rho:.3g}: "
               f"{demand_fitted.ratio.max():.2f}x", Verdict.HOLDS,
               "The printed gain would saturate the motors at once on a Crazyflie-sized vehicle (this model). "
               "Bryson's rule ties the "
