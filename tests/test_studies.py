@@ -90,3 +90,37 @@ def test_stored_roa_matches_the_study_at_its_aggressive_start():
     res = region_of_attraction("planar", seed=doc["seed"],
                                config=ROAConfig(tilts=(a["tilt_rad"],), offsets=(a["offset_m"],), T=4.0))
     assert {c: bool(res.recovered[c][0, 0]) for c in ("lqr", "scheduled", "mpc")} == a["recovered"]
+
+
+def test_lec05_section_describes_the_retune_and_the_baselines():
+    """The retune's motor fit keeps the export's unscaled x_max box (only Q's position maxima shrink), which
+    is not what `hoverlab export --x-max` with shrunk maxima does; mpc_policy has no tilt bound unless asked,
+    and both baselines refuse the linear-quadratic envs — as the generated Lec05 section says."""
+    import inspect
+
+    import gymnasium as gym
+
+    from hoverlab.analysis import linearize
+    from hoverlab.control import bryson, scale_input_weight
+    from hoverlab.models import Quadrotor, QuadrotorParams
+    from hoverlab.rl import mpc_policy, scheduled_policy
+    from hoverlab.studies import export_gain
+    from hoverlab.studies._reality_gap import EXPORT_X_MAX
+
+    text = (ROOT / "Lectures/Lec05_LQR/README.md").read_text(encoding="utf-8")
+    assert "trên cùng hộp\n`x_max` (chưa nhân) của export" in text
+    model = Quadrotor(QuadrotorParams.crazyflie())
+    A, B = linearize(model, error_state=True)
+    _, u_eq = model.equilibrium()
+    x_max = EXPORT_X_MAX.copy()
+    x_max[0:3] *= 0.5
+    Q, R = bryson(x_max, np.minimum(model.u_max - u_eq, u_eq - model.u_min))
+    fit = {name: scale_input_weight(A, B, Q, R, box, u_eq, model.u_min, model.u_max, dt=1 / 500)[1]
+           for name, box in (("export box", EXPORT_X_MAX), ("shrunk box", x_max))}
+    assert export_gain(model, 1.0, 0.5)[1] == pytest.approx(fit["export box"])
+    assert fit["shrunk box"] < 0.9 * fit["export box"]
+    assert inspect.signature(mpc_policy).parameters["tilt_max"].default is None
+    assert "`hoverlab.rl.mpc_policy(env)` (mặc định chỉ có ràng buộc lực rotor" in text
+    for policy in (mpc_policy, scheduled_policy):
+        with pytest.raises(HoverlabError, match="linear-quadratic"):
+            policy(gym.make("hoverlab/PlanarHoverLQ-v0"))

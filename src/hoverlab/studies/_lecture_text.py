@@ -73,8 +73,9 @@ khoảng cách thực tế của Lab 1 còn có CLI `hoverlab realitygap`). Ba c
 `hoverlab.control.GainScheduled` (gain LQR thiết kế tại một lưới góc nghiêng rồi nội suy),
 `hoverlab.control.MPC` (QP thưa giải bằng OSQP, ràng buộc lực rotor `[0, f_max]` và góc nghiêng, warm-start,
 cost cuối = `P` của LQR, nên khi trên cả tầm dự báo không ràng buộc nào bị chạm tới thì MPC *chính là* LQR),
-và chỉnh lại gain trên các xe ngẫu nhiên thực tế. Hai cách đầu cũng là policy baseline cho các môi trường ở
-mức `motors`: `hoverlab.rl.scheduled_policy(env)`, `hoverlab.rl.mpc_policy(env)`.
+và chỉnh lại gain trên các xe ngẫu nhiên thực tế. Hai cách đầu cũng là policy baseline cho các môi trường phi
+tuyến ở mức `motors` (trên `PlanarHoverLQ-v0`, `QuadHoverLQ-v0` thì dùng `lqr_policy`): `hoverlab.rl.scheduled_policy(env)`,
+`hoverlab.rl.mpc_policy(env)` (mặc định chỉ có ràng buộc lực rotor; giới hạn góc nghiêng thì thêm `tilt_max=`).
 
 ### Miền hút: LQR + bão hòa, gain scheduling, MPC
 
@@ -121,9 +122,9 @@ vị trí tính trên nửa sau chuyến bay (`t ≥ {gc.T / 2:g}` s):
 | xe thực tế (bộ kiểm tra), gain xuất ra | {g['realistic_cost']:.3g} | {1e3 * g['realistic_rms_m']:.0f} |
 | xe thực tế (bộ kiểm tra), gain chỉnh lại | {g['retuned_cost']:.3g} | {1e3 * g['retuned_rms_m']:.0f} |
 
-Với gain "tối ưu" này cost tăng ×{g['degradation']:.2f}. Chỉnh lại (làm lại đúng thủ tục của export với biên
-vị trí Bryson nhân {g['retune']['position_scale']:g} — hệ số tăng `R` cho vừa motor được tính lại trên `Q` mới — rồi
-nhân `R` đã tăng đó với {g['retune']['R_scale']:g}: ứng viên tốt nhất trong lưới
+Với gain "tối ưu" này cost tăng ×{g['degradation']:.2f}. Chỉnh lại (trong `Q` Bryson, biên vị trí nhân
+{g['retune']['position_scale']:g}; `R` được tăng lại như export làm, cho tới khi motor cung cấp nổi gain trên cùng hộp
+`x_max` (chưa nhân) của export; rồi `R` đã tăng đó nhân {g['retune']['R_scale']:g}: ứng viên tốt nhất trong lưới
 {len(gc.R_scales)} × {len(gc.position_scales)}, chọn trên một bộ xe ngẫu nhiên khác) lấy lại
 {_pct(g['recovered_share'])} phần mất trên bộ kiểm tra. Phần lớn mất mát là sai trim (khối lượng, đường cong lực):
 gain xuất ra được thiết kế với R đã tăng (để motor không bão hòa), nên vị trí "mềm" và sai số xác lập lớn.
@@ -136,8 +137,8 @@ gain xuất ra được thiết kế với R đã tăng (để motor không bão
 1. **Chỉ đúng quanh điểm tuyến tính hóa** → gain scheduling: trên xe 3D miền hút tăng từ {_pct(fd['lqr'])}
    lên {_pct(fd['scheduled'])} (xe phẳng: {_pct(fp['lqr'])} → {_pct(fp['scheduled'])}), vì gain ở góc nghiêng
    biết rằng lực đẩy nghiêng cũng đẩy ngang.
-2. **Không thấy ràng buộc cứng** → MPC: lệnh trong `[0, f_max]` tới dung sai của QP ({pk['mpc']:.3f}× so với
-   {pk['lqr']:.3g}× của LQR), và điểm xuất phát lệch {a['offset_m']:g} m (xe phẳng) mà LQR làm rơi thì MPC đưa về.
+2. **Không thấy ràng buộc cứng** → MPC (xe phẳng): lệnh trong `[0, f_max]` tới dung sai của QP ({pk['mpc']:.3f}× so
+   với {pk['lqr']:.3g}× của LQR), và điểm xuất phát {_start(a)} mà LQR làm rơi thì MPC đưa về.
 3. **Chỉ tốt bằng mô hình** → chỉnh lại / robust trên các xe ngẫu nhiên: cost ×{g['degradation']:.2f} trên xe
    thực tế, chỉnh lại lấy lại {_pct(g['recovered_share'])}; residual RL là bước tiếp theo.
 """
