@@ -69,6 +69,11 @@ def test_lec4_claims(claims):
     from hoverlab.lectures import demo_module
 
     demo = demo_module(4)
+    # the text: |u| <= 5 N·m < mgl (saturation: not every start is caught), and k_p > mgl (unsaturated, every
+    # start is: the potential k_p φ²/2 + mgl cos φ of φ = θ − π has its only stationary point at φ = 0)
+    mgl = demo.PEND.mass * demo.PEND.gravity * demo.PEND.length
+    assert demo.PEND.u_limit < mgl < demo.PEND_KP
+    assert n["roa_area_fraction_true"] < 1
     P, c = np.array(n["lyapunov_P"]), n["lyapunov_level_c"]
     assert 0 < c < n["lyapunov_level_c_grid"]
     th, om = np.meshgrid(np.linspace(-0.6, 0.6, 801), np.linspace(-2.0, 2.0, 801))

@@ -81,7 +81,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
                          "class": classify(closed_loop(kd)[0]).value}
     numbers["matches_seed_code"] = float(max(np.max(np.abs(runs[n].x[1:, 0] - seed[n])) for _, n in CASES))
 
-    # 1. which damping settles fastest (2 %)? A coarse grid, then a fine one around its best point,
+    # 1. which damping settles fastest (2 %)? A coarse grid, then a fine one from 0.76 up to its best point (0.8),
     # against the closed form: the fastest 2 % settling is where the first overshoot is exactly 2 %
     zetas = np.linspace(0.3, 2.0, 69)
     ts = [step_response(*closed_loop(2 * z * np.sqrt(KP))).metrics.settling_time for z in zetas]
