@@ -333,7 +333,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                      f"`k_d = {four['under']['kd']:g}`, ζ = {four['under']['zeta']:.2f} |",
                                      f"`k_d = {four['over']['kd']:g}`, ζ = {four['over']['zeta']:.2f} |",
                                      f"bước 0.025 cho {four['fastest_settling_zeta_coarse']:.1f}",
-                                     f"dự trữ biên {'∞' if np.isinf(float(four['pd_gain_margin'])) else 'finite'}",
+                                     f"dự trữ biên độ {'∞' if np.isinf(float(four['pd_gain_margin'])) else 'finite'}",
                                      f"ζ ≈ {four['fastest_settling_zeta']:.2f} cho thời gian xác lập 2 % ngắn nhất",
                                      f"dải 5 %: ζ ≈ {four['fastest_settling_zeta_formula_5pct']:.2f}"]
     if "trùng tới từng bit" in (root / "Lec04_Stability_PD" / "README.md").read_text():

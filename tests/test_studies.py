@@ -68,7 +68,7 @@ def _numbers(text):
 @pytest.mark.parametrize("readme, section, stored", [
     ("Lectures/Lec05_LQR/README.md", "## Vá giới hạn của LQR",
      ["lec05_roa_planar.json", "lec05_roa_3d.json", "lec05_reality_gap.json"]),
-    ("Lectures/Lec01_Robotics/README.md", "## Đo: mức cắm policy và khoảng cách sim-to-real",
+    ("Lectures/Lec01_Robotics/README.md", "## Đo: mức cắm policy và khoảng cách thực tế (sim-to-real)",
      ["lec01_plugin_levels.json"]),
 ])
 def test_lecture_text_quotes_the_studies(readme, section, stored):

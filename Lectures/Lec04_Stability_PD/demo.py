@@ -288,7 +288,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     a1.set_ylabel("biên độ [dB]")
     a1.legend(fontsize=7)
     delay_ms = numbers["pd_delay_margin_s"] * 1000
-    a1.set_title(f"PD kp 9, kd 6: dự trữ pha {pm:.1f}°, dự trữ biên ∞, trễ chịu được {delay_ms:.0f} ms")
+    a1.set_title(f"PD kp 9, kd 6: dự trữ pha {pm:.1f}°, dự trữ biên độ ∞, trễ chịu được {delay_ms:.0f} ms")
     a2.semilogx(w, np.degrees(phase), label="∠L(jω)")
     a2.axhline(-180, color="k", lw=0.8, label="−180°")
     a2.axvline(wcp, color="C3", ls=":", label="ω cắt")

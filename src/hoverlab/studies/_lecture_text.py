@@ -16,7 +16,7 @@ from ._roa import ROAConfig
 from ._vehicle import _delay_ticks
 
 LEC05 = "## Vá giới hạn của LQR"
-LEC01 = "## Đo: mức cắm policy và khoảng cách sim-to-real"
+LEC01 = "## Đo: mức cắm policy và khoảng cách thực tế (sim-to-real)"
 
 
 def _pct(v):
@@ -139,7 +139,7 @@ gain xuất ra được thiết kế với R đã tăng (để motor không bão
    biết rằng lực đẩy nghiêng cũng đẩy ngang.
 2. **Không thấy ràng buộc cứng** → MPC (xe phẳng): lệnh trong `[0, f_max]` tới dung sai của QP ({pk['mpc']:.3f}× so
    với {pk['lqr']:.3g}× của LQR), và điểm xuất phát {_start(a)} mà LQR làm rơi thì MPC đưa về.
-3. **Chỉ tốt bằng mô hình** → chỉnh lại / robust trên các xe ngẫu nhiên: cost ×{g['degradation']:.2f} trên xe
+3. **Chỉ tốt bằng mô hình** → chỉnh lại cho bền vững trên các xe ngẫu nhiên: cost ×{g['degradation']:.2f} trên xe
    thực tế, chỉnh lại lấy lại {_pct(g['recovered_share'])}; residual RL là bước tiếp theo.
 """
 
