@@ -212,6 +212,13 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"thì ra `f > {est['slowest_rate_with_wn_hz']:.1f} Hz`"]
     # the closed form is the eigenvalue limit; the phase estimate at the crossover is close, at w_n it is not
     assert one["slowest_stable_attitude_rate_hz"] == pytest.approx(one["slowest_stable_rate_closed_form_hz"], rel=1e-9)
+    # the text: at T = 2/k_d the other root, 1 - 2 k_p/k_d², is inside the unit circle because k_d² > k_p
+    quotes["Lec01_Robotics"] += ["nghiệm kia lúc đó là `1 − 2k_p/k_d²`, nằm trong đường tròn đơn vị vì `k_d² > k_p`"]
+    kp1, kd1 = one["attitude_kp"], one["attitude_kd"]
+    assert kd1**2 > kp1 and abs(1 - 2 * kp1 / kd1**2) < 1
+    T_lim = 2 / kd1
+    closed = np.array([[1 - kp1 * T_lim**2 / 2, T_lim - kd1 * T_lim**2 / 2], [-kp1 * T_lim, 1 - kd1 * T_lim]])
+    np.testing.assert_allclose(sorted(np.linalg.eigvals(closed).real), [-1.0, 1 - 2 * kp1 / kd1**2], atol=1e-12)
     assert abs(est["slowest_rate_hz"] / one["slowest_stable_attitude_rate_hz"] - 1) < 0.05
     assert est["slowest_rate_with_wn_hz"] < 12.5 < one["slowest_stable_attitude_rate_hz"]
     quotes["Lec01_Robotics"] += [f"`k_p = {one['attitude_kp']:.1f}` 1/s², `k_d = {one['attitude_kd']:.0f}` 1/s",

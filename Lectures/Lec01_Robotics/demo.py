@@ -142,7 +142,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
                    # the PD on theta_ddot = alpha: k_p (1/s^2) and k_d (1/s)
                    "attitude_kp": KP_RATE * KP_ATT, "attitude_kd": KP_RATE,
                    "attitude_zeta": KP_RATE / (2 * wn),
-                   # the closed form of the limit: a real eigenvalue crosses -1 at T = 2 / k_d
+                   # the closed form of the limit: a real eigenvalue crosses -1 at T = 2 / k_d (the other one,
+                   # 1 - 2 k_p / k_d^2, is then inside the unit circle because k_d^2 > k_p)
                    "slowest_stable_rate_closed_form_hz": KP_RATE / 2,
                    "phase_estimate": {"crossover_rad_s": wc, "phase_margin_deg": float(np.degrees(pm)),
                                       "delay_margin_s": delay_margin, "slowest_rate_hz": f_phase,
