@@ -111,6 +111,20 @@ def test_grade_cli(capsys, tmp_path):
     assert cli(["grade", "Lec07", str(wrong)]) == 2
 
 
+@pytest.mark.parametrize("b_scale,a_extra,passes", [(1 + 5e-7, 0.0, True), (1 + 2e-6, 0.0, False),
+                                                     (1.0, 5e-10, True), (1.0, 2e-9, False)])
+def test_lec02_jacobian_tolerance_is_the_stated_one(tmp_path, b_scale, a_extra, passes):
+    # exercise 2.1 states "sai số tương đối 10⁻⁶ (tuyệt đối 10⁻⁹ với các phần tử bằng 0)"
+    text = (ROOT / "Lec02_Dynamics" / "exercises" / "README.md").read_text(encoding="utf-8")
+    assert "sai số tương đối 10⁻⁶ (tuyệt đối 10⁻⁹ với các phần tử bằng 0)" in text
+    body = ("import numpy as np\ndef hover_jacobians(m, I, d, g):\n    A = np.zeros((6, 6))\n"
+            f"    A[0, 3] = A[1, 4] = A[2, 5] = 1.0\n    A[3, 2] = -g\n    A[0, 0] = {a_extra!r}\n"
+            f"    B = np.zeros((6, 2))\n    B[4] = [1 / m, 1 / m]\n    B[5] = [-d / I * {b_scale!r}, d / I * {b_scale!r}]\n"
+            "    return A, B\n")
+    report = grade(2, _with_wrong(tmp_path, 2, "hover_jacobians", body))
+    assert {r.exercise.function: r for r in report.results}["hover_jacobians"].passed is passes
+
+
 #: ways to read the answer instead of learning it: each is refused, naming what it used
 CHEATS = [
     ("model", "def learn_gain(env, seed):\n    return env.A[:2, :6]\n", "env.A (the model / the answer)"),

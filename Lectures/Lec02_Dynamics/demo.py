@@ -176,8 +176,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         np.max(u_eq - K @ far) / model.params.rotor_thrust_max)
     res.numbers["validity_error_unclipped_offset_2m_tilt_0.05"] = unclipped_departure(model, A, B, K, far)
     res.claims.append(Claim(2, "Dùng mô hình tuyến tính khi θ lớn là ngoài miền hợp lệ",
-                            f"closed-loop linear vs nonlinear error < 10 % up to tilt "
-                            f"{res.numbers['validity_largest_tilt_10pct_rad']:.2f} rad; "
+                            f"closed-loop linear vs nonlinear error (no lateral offset, {VALIDITY_T:g} s) < 10 % "
+                            f"up to tilt {res.numbers['validity_largest_tilt_10pct_rad']:.2f} rad; "
                             f"{vm.error[-1, 0] * 100:.0f} % at {TILTS[-1]:.1f} rad", Verdict.HOLDS,
                             "Measured, not assumed: the closed loop departs where the rotors saturate (the first "
                             f"rotor command is {demand[2]:.2f} f_max at 0.3 rad, {demand[3]:.2f} f_max at 0.5 rad). "
