@@ -43,6 +43,13 @@ WRONG = [
     # an overdamped PD still creeping towards its rest point: not "oscillating", and more damping would not help
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=0.5, kd=3.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "overdamped"),
+    # a wrong sign (k_p < 0: a real pole in the right half-plane) runs away without oscillating: not "add damping"
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=-9.0, ki=4.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "running away"),
+    # every sign right but k_i > k_p k_d = 54: it diverges, and the message names Routh's limit, not only the signs
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=9.0, ki=200.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n",
+     "k_i < k_p k_d (Routh)"),
     (4, "kd_for_damping", "import numpy as np\ndef kd_for_damping(kp, zeta, m=1.0):\n    return zeta * np.sqrt(kp * m)\n",
      "2ζω_n"),
     (4, "overshoot_pct", "import numpy as np\ndef overshoot_pct(zeta):\n"

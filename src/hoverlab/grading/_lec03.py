@@ -8,6 +8,8 @@ from ..sim import simulate, step_matrix
 from ._core import Exercise, Wrong, close
 
 WIND, TARGET, DT = 0.3, 1.0, 0.01
+#: a PID's loop s³ + k_d s² + k_p s + k_i is asymptotically stable iff k_p, k_i, k_d > 0 and k_i < k_p k_d
+UNSTABLE = "check the signs of your gains and, for a PID, that k_i < k_p k_d (Routh)"
 
 
 def check_offset(fn):
@@ -33,7 +35,7 @@ def check_controller(fn):
     try:
         tr = simulate(DoubleIntegrator(), [0.0, 0.0], ctrl, T=20.0, dt=DT, f_ext=np.array([WIND]))
     except DivergenceError as exc:
-        raise Wrong(f"the closed loop diverges ({exc}); check the signs of your gains") from None
+        raise Wrong(f"the closed loop diverges ({exc}); {UNSTABLE}") from None
     p = tr.state("p")
     if not np.all(np.isfinite(p)):
         raise Wrong("the position became NaN")
@@ -44,7 +46,11 @@ def check_controller(fn):
     if swing > 5e-3:
         growing = swing > 1.5 * float(np.ptp(p[-400:-200]))
         steps = np.diff(last)
-        if not growing and (np.all(steps >= 0) or np.all(steps <= 0)):
+        monotone = bool(np.all(steps >= 0) or np.all(steps <= 0))
+        if growing and monotone:  # e.g. a real pole in the right half-plane (a wrong sign): not an oscillation
+            raise Wrong(f"running away over the last 2 s (moved {swing:.3f} m, more than 1.5× the 2 s before, "
+                        f"without oscillating): the closed loop is unstable; {UNSTABLE}")
+        if monotone:
             raise Wrong(f"still creeping over the last 2 s (moved {swing:.3f} m without oscillating): a slow "
                         "closed-loop pole: k_d too large for k_p (overdamped), or k_i too small")
         raise Wrong(f"still oscillating over the last 2 s (peak-to-peak {swing:.3f} m, "
