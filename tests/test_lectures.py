@@ -64,6 +64,10 @@ def test_lec4_claims(claims):
     assert 0.6 < n["fastest_settling_zeta"] < 0.9
     w = n["windup_overshoot_pct"]
     assert w["none"] > w["clamp"] and w["none"] > w["back_calculation"]
+    # the damping table's p(6 s) column is the Euler trajectory's last sample (the exact response differs:
+    # 1.0012 for "under", which would print 1.001)
+    seed4 = _seed.lec4_sweep()
+    assert all(n[c]["p_T"] == seed4[c][-1] for c in ("under", "critical", "over"))
     # the Lyapunov estimate {V < c} is the sublevel set with Vdot < 0 inside (a fine grid here, independent of
     # the demo's sampling); the coarse simulation grid's first point with Vdot >= 0 is only an upper bound
     from hoverlab.lectures import demo_module
