@@ -375,6 +375,9 @@ def test_terminology_and_glossary():
     for term in ("trị riêng", "độ quá điều chỉnh", "sai số xác lập", "hàm truyền", "nửa trái mặt phẳng phức",
                  "không ổn định", "điều khiển được", "quan sát được", "dự trữ pha", "miền hút", "tần số cắt"):
         assert term in glossary, term
+    # Lec05 names the MPC's horizon in Vietnamese, so the glossary has a row for it (its English-only *horizon* is
+    # the length of a simulation, as in Lec04)
+    assert "tầm dự báo" not in texts[root / "Lec05_LQR" / "README.md"] or "| tầm dự báo | (prediction) horizon |" in glossary
     # a "|" inside a code span still splits a GitHub table cell unless it is escaped ("\|")
     for path in [root / "GLOSSARY.md", root / "README.md", *root.glob("Lec0*/README.md"),
                  *root.glob("Lec0*/exercises/README.md")]:
@@ -405,3 +408,6 @@ def test_lec05_rl_section_quotes_the_env_defaults():
     assert f"`position_limit` = {env.task.position_limit:g} m theo một trục" in text
     scale = inspect.signature(ResidualWrapper).parameters["scale"].default
     assert f"`clip(LQR(obs) + {scale:g}·a_agent, −1, 1)`" in text
+    # §6: the cure for a continuous gain in a sampled loop is the sampled-data design, not "discretizing" the
+    # gain (emulating a static gain leaves it unchanged; §4 measures that gain at 500 Hz as unstable)
+    assert "mà không rời rạc hóa" not in text and "kế lại gain cho vòng lấy mẫu (LQR rời rạc, §3.2)" in text
