@@ -276,6 +276,16 @@ def test_crazyflie_export_checks_the_sampled_loop(tmp_path):
     assert radius == pytest.approx(np.max(np.abs(np.linalg.eigvals(Ad - Bd @ K5))), rel=1e-12) and radius < 1
 
 
+def test_export_default_region_is_the_cli_default():
+    """One default region for export_lqr, `hoverlab export --x-max` and the reality-gap study."""
+    from hoverlab.cli import build_parser
+    from hoverlab.crazyflie import DEFAULT_X_MAX
+    from hoverlab.studies._reality_gap import EXPORT_X_MAX
+
+    args = build_parser().parse_args(["export"])
+    assert tuple(float(v) for v in args.x_max.split(",")) == DEFAULT_X_MAX == tuple(EXPORT_X_MAX)
+
+
 def test_cli_export_designs_for_the_loop_rate(tmp_path, capsys):
     """`hoverlab export --rate R` writes the sampled-data LQR for the period 1/R (after the motor fit)."""
     from hoverlab.cli import main

@@ -26,6 +26,10 @@ from .sim import c2d
 #: the Crazyflie firmware's main loop rate (RATE_MAIN_LOOP), Hz; controller rates must divide it
 FIRMWARE_MAIN_LOOP_HZ = 1000
 
+#: the default region |e_i| <= x_max_i of the export's Bryson weights and actuator check: position (m), velocity
+#: (m/s), rotation vector (rad: roll, pitch 0.3, yaw 0.5), angular rate (rad/s)
+DEFAULT_X_MAX = (0.3, 0.3, 0.3, 1.0, 1.0, 1.0, 0.3, 0.3, 0.5, 3.0, 3.0, 3.0)
+
 #: Förster (2015), eq. 3.4: thrust of one motor (N) as a function of the PWM command 0..65535
 PWM_TO_THRUST = (2.130295e-11, 1.032633e-6, 5.484560e-4)
 
@@ -68,7 +72,7 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
     w (rad/s)]``. The firmware holds each command for ``1/rate_hz`` s, so ``K`` should be the sampled-data
     LQR of that period (``lqr(A, B, Q, R, dt=1/rate_hz)``, what ``hoverlab export`` designs). Two checks
     must pass, or the export is refused unless ``force``: the loop sampled at ``rate_hz`` (ZOH) is stable,
-    and the actuator-realism check over ``x_max`` (default: 0.3 m, 1 m/s, 0.3 rad, 3 rad/s).
+    and the actuator-realism check over ``x_max`` (default :data:`DEFAULT_X_MAX`).
     """
     if not isinstance(model, Quadrotor):
         raise HoverlabError(f"model must be the 3D Quadrotor (12-D error state), got "
@@ -84,7 +88,7 @@ def export_lqr(path_stem, model: Quadrotor, K: np.ndarray, rate_hz: float = 500.
                             f"Hz main loop (RATE_DO_EXECUTE), e.g. {', '.join(map(str, valid))}, got {rate_hz:g}",
                             "rate_hz")
     x_eq, u_eq = model.equilibrium()
-    x_max = np.array([0.3] * 3 + [1.0] * 3 + [0.3] * 3 + [3.0] * 3) if x_max is None else \
+    x_max = np.array(DEFAULT_X_MAX) if x_max is None else \
         as_vector("x_max", x_max, 12, what=" (largest error of each state: m, m/s, rad, rad/s)")
     if np.any(x_max <= 0):
         raise HoverlabError(f"x_max must be > 0 for every state (m, m/s, rad, rad/s), got {x_max}", "x_max")

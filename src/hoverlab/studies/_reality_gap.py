@@ -11,13 +11,14 @@ import numpy as np
 from .._validate import HoverlabError, positive
 from ..analysis import linearize
 from ..control import Actuator, LQRHover, bryson, lqr, scale_input_weight
+from ..crazyflie import DEFAULT_X_MAX
 from ..models import Quadrotor, QuadrotorParams
 from ..sensing import PerfectEstimator
 from ._common import claim, cost, fly, pyplot, recovered, save
 from ._vehicle import FirmwareMotors, ImperfectState, RealisticVehicle
 
 #: the Bryson maxima of ``hoverlab export`` (m, m/s, rad, rad/s)
-EXPORT_X_MAX = np.array([0.3, 0.3, 0.3, 1, 1, 1, 0.3, 0.3, 0.5, 3, 3, 3], float)
+EXPORT_X_MAX = np.array(DEFAULT_X_MAX, float)
 #: plant, sensing and motor rate, Hz
 PLANT_HZ = 500.0
 #: the start of every flight: 0.2 m off in x and y, 0.1 m low (error state, SI)
