@@ -160,3 +160,13 @@ def test_the_rl_exercise_refuses_a_solution_that_reads_the_model(tmp_path, body,
     env = PlanarHoverLQEnv()
     assert lqr(env.A, env.B, env.Q, env.R, dt=env.dt).K.shape == (2, 6) and env.optimum().K.shape == (2, 6)
     assert callable(lqr_policy)
+
+
+def test_wrong_values_read_as_numbers():
+    """The grader writes a wrong 1.0 as "1" (not NumPy's "1.") and an array on one line."""
+    from hoverlab.grading._core import Wrong, close
+
+    with pytest.raises(Wrong, match=r"^x: expected 2, got 1$"):
+        close("x", 1.0, 2.0)
+    with pytest.raises(Wrong, match=r"expected \[\[1, 2\], \[3, 4\]\], got \[\[1, 0.5\], \[0, 1\]\]"):
+        close("x", [[1.0, 0.5], [0, 1]], [[1, 2], [3, 4]])

@@ -134,5 +134,12 @@ def close(name: str, got, expected, rtol=1e-6, atol=1e-9, hint: str = ""):
     if g.shape != e.shape:
         raise Wrong(f"{name}: expected shape {e.shape}, got {g.shape}")
     if not np.allclose(g, e, rtol=rtol, atol=atol):
-        raise Wrong(f"{name}: expected {np.array2string(e, precision=6)}, got {np.array2string(g, precision=6)}"
-                    + (f" — {hint}" if hint else ""))
+        raise Wrong(f"{name}: expected {_show(e)}, got {_show(g)}" + (f" — {hint}" if hint else ""))
+
+
+def _show(a: np.ndarray) -> str:
+    """A number as a student writes it (``1``, not NumPy's ``1.``); arrays to 6 significant digits."""
+    if a.ndim == 0:
+        return f"{float(a):.6g}"
+    text = np.array2string(a, separator=", ", formatter={"float_kind": lambda v: f"{v:.6g}"})
+    return " ".join(text.split())  # one line, so the message reads as one sentence
