@@ -230,6 +230,9 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"{one['plug_in_points']['attitude']['final_error_m'] * 1000:.2f} mm"]
     quotes["Lec01_Robotics"] += [f"| {one['plug_in_points'][lv]['policy_calls']} |"
                                  for lv in ("waypoint", "attitude", "motors")]
+    # the text: the overshoot tail of the PID levels dies out with the slowest pole of the position loop, s = −1 1/s
+    assert one["position_slowest_pole_1_s"] < 0
+    quotes["Lec01_Robotics"] += [f"`s = {one['position_slowest_pole_1_s']:.0f}` 1/s của vòng vị trí (như"]
     two = n[2]
     y_imb, z_imb, _ = two["imbalance_final_y_z_theta"]
     quotes["Lec02_Dynamics"] += [f"−gT²/2 = {two['free_fall_z_exact_m']:.3f} m", f"(RK4: {two['free_fall_z_rk4_m']:.3f})",

@@ -135,6 +135,10 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         offset = tr["x"][1][-1, 0:2] - [0.5, 0.3]  # > 0: past the target, which is up and to the right of the start
         plugged[level] = {"final_error_m": float(np.linalg.norm(offset)), "final_offset_m": offset.tolist(),
                           "policy_calls": len(tr.ticks[REPLACED_BLOCK[PolicyLevel(level)]])}
+    # the stack's position PID (derivative on the measured velocity) about the double integrator: poles of
+    # s^3 + kd s^2 + kp s + ki; the slowest one sets how fast the overshoot of the PID levels dies out
+    kp_pos, ki_pos, kd_pos = (float(g[0]) for g in PositionController(model).gains)
+    position_poles = np.roots([1.0, kd_pos, kp_pos, ki_pos])
     quad = Quadrotor()
     res.numbers = {"measured_rates_hz": rates, "attitude_rate_sweep": {f"{k:g}": v for k, v in survived.items()},
                    "sampled_spectral_radius": {f"{k:g}": v for k, v in radius.items()},
@@ -148,6 +152,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
                    "phase_estimate": {"crossover_rad_s": wc, "phase_margin_deg": float(np.degrees(pm)),
                                       "delay_margin_s": delay_margin, "slowest_rate_hz": f_phase,
                                       "slowest_rate_with_wn_hz": f_phase_wn},
+                   "position_slowest_pole_1_s": float(np.max(position_poles.real)),
                    "plug_in_points": plugged, "quadrotor_state_dim": quad.nx, "error_state_dim": len(quad.error_state)}
     res.claims = [
         Claim(1, "attitude ~500Hz–1kHz, position ~50–100Hz, planning ~1–10Hz, chạy đồng thời",

@@ -39,7 +39,7 @@ def check_kalman(fn):
         close(f"x_new of kalman_update({x}, {P}, {z}, {R})", out[0], x + K * (z - x), hint="x + K (z - x), K = P/(P+R)")
         close(f"P_new of kalman_update({x}, {P}, {z}, {R})", out[1], (1 - K) * P,
               hint="the variance shrinks: (1 - K) P = P R / (P + R)")
-    return "the update weighs prediction and measurement by their variances"
+    return "the update weighs prediction and measurement by the inverses of their variances"
 
 
 EXERCISES = [
