@@ -236,11 +236,15 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
                                  f"Sai {two['euler_free_fall_error_m'] * 1000:.2f} mm",
                                  f"({two['imbalance_turns']:.1f} vòng), `y = {y_imb:.2f} m`, `z = {z_imb:.2f} m`",
                                  f"= {two['imbalance_moment_Nm'] * 1e4:.2f}·10⁻⁴ N·m",
+                                 f"nhỏ (cỡ {two['imbalance_moment_over_max_moment'] * 100:.0f} % mô-men lớn nhất `f_max·d`",
                                  f"trả về `{two['hover_class']}`", f"trôi {two['position_offset_drift_m']:.0f} m",
                                  f"tới khoảng {two['validity_largest_tilt_10pct_rad']:.1f} rad",
                                  f"không lệch ngang, bay {two['validity_horizon_s']:g} s"]
     # the imbalance turns the drone the negative way: M = (F2 − F1) d < 0 with F1 = 1.01 mg/2
     assert two["imbalance_moment_Nm"] < 0 and two["imbalance_theta_ddot"] < 0 and two["imbalance_final_y_z_theta"][2] < 0
+    # f_max d is the largest |M| = |F2 − F1| d with both rotors in [0, f_max]
+    assert two["imbalance_moment_over_max_moment"] == pytest.approx(
+        abs(two["imbalance_moment_Nm"]) / (0.046 * 0.294), rel=1e-12)
     assert 1e-16 < two["matches_seed_code"] < 1e-14  # the text: "cỡ 10⁻¹⁵ m"
     three = n[3]
     quotes["Lec03_Feedback"] += [f"w t²/2 = {three['openloop_formula_m']:.2f} m",

@@ -90,6 +90,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
         "position_offset_drift_m": float(np.max(np.abs(offset_run.x[:, :2] - offset_run.x[0, :2]))),
         "imbalance_final_y_z_theta": imb[:3].tolist(), "imbalance_turns": float(abs(imb[2]) / (2 * np.pi)),
         "imbalance_moment_Nm": moment, "imbalance_theta_ddot": moment / params.inertia,
+        # against the largest moment f_max d (one rotor full, the other off)
+        "imbalance_moment_over_max_moment": float(abs(moment) / params.max_moment),
         "matches_seed_code": float(max(np.max(np.abs(runs[k].final[:3] - seed[k])) for k in seed)),
     }
     res.claims = [
