@@ -82,7 +82,7 @@ def wind(kp, kd, ki, dt):
     ctrl = PID(kp, ki, kd, dt=dt, anti_windup="none").as_controller(1.0, measured=0, rate=1)
     tr = simulate(DoubleIntegrator(), [0, 0], ctrl, T=10.0, dt=dt, method="semi_implicit", f_ext=np.array([0.3]))
     plt.plot(tr.t, tr.state("p"), label=f"kp {kp:g}, kd {kd:g}, ki {ki:g}")
-    if ki == 0:  # the offset of P/PD; with ki > 0 the integral removes it
+    if ki == 0:  # the offset of P/PD; with 0 < ki < kp kd (Routh) the integral removes it
         plt.axhline(1 + 0.3 / kp, ls=":", color="C3", label="r + w/kp (P/PD)")
     plt.axhline(1, color="k", lw=0.8, label="đích r = 1 m")
     plt.xlabel("t [s]")

@@ -28,7 +28,7 @@ WRONG = [
      "F cosθ = m g"),
     (2, "euler_free_fall_error", "def euler_free_fall_error(g, T, dt):\n    return -g * T * dt / 2\n", "sign"),
     (3, "steady_state_offset", "def steady_state_offset(kp, w):\n    return -w / kp\n", "p − r = w/k_p"),
-    (3, "euler_growth_per_step", "def euler_growth_per_step(kp, dt):\n    return 1.0\n", "1 ± j√k_p dt"),
+    (3, "euler_growth_per_step", "def euler_growth_per_step(kp, dt):\n    return 1.0\n", "1 ± j√k_p·dt"),
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=9.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "add integral action"),
     # PI without damping: s³ + 9 s + 4 is unstable, so p(20 s) is no "steady-state error" — the grader says so
@@ -50,6 +50,22 @@ WRONG = [
     (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
      "    return PID(kp=9.0, ki=200.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n",
      "k_i < k_p k_d (Routh)"),
+    # slow loops, where 2 s alone mislead: the grader also runs them for 60 s. Stable, ζ ≈ 0.14 and an 8.3 s period
+    # (monotone over the last 2 s): not "running away"; a PD with ζ ≈ 0.04: not "creeping … overdamped"
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=0.6, ki=0.05, kd=0.3, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "not yet settled"),
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=2.0, kd=0.1, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "still oscillating"),
+    # a PD at its offset w/k_p is told to add integral action, not to raise a k_i it does not have; a PID with a small
+    # k_i (slow pole −0.0125 under a ζ = 0.25 pair that makes p(10 s) misleading) is told to raise it
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=1.0, kd=1.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "add integral action"),
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=4.0, ki=0.05, kd=1.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n", "raise k_i"),
+    # k_i = 60 > k_p k_d = 54: a slowly growing oscillation, reported as unstable
+    (3, "make_controller", "from hoverlab.control import PID\ndef make_controller(dt):\n"
+     "    return PID(kp=9.0, ki=60.0, kd=6.0, dt=dt).as_controller(1.0, measured=0, rate=1)\n",
+     "growing: the closed loop is unstable"),
     (4, "kd_for_damping", "import numpy as np\ndef kd_for_damping(kp, zeta, m=1.0):\n    return zeta * np.sqrt(kp * m)\n",
      "2ζω_n"),
     (4, "overshoot_pct", "import numpy as np\ndef overshoot_pct(zeta):\n"

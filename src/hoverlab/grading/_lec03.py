@@ -24,8 +24,8 @@ def check_growth(fn):
     for kp, dt in ((4.0, 0.01), (9.0, 0.1)):
         M = step_matrix("euler", np.array([[0.0, 1.0], [-kp, 0.0]]), dt)
         close(f"euler_growth_per_step({kp}, {dt})", fn(kp, dt), np.max(np.abs(np.linalg.eigvals(M))),
-              hint="eigenvalues of I + dt A are 1 ± j√k_p dt")
-    return "|1 ± j√k_p dt| = √(1 + k_p dt²) > 1: forward Euler grows"
+              hint="eigenvalues of I + dt A are 1 ± j√k_p·dt")
+    return "|1 ± j√k_p·dt| = √(1 + k_p dt²) > 1: forward Euler grows"
 
 
 def check_controller(fn):
@@ -40,33 +40,52 @@ def check_controller(fn):
     if not np.all(np.isfinite(p)):
         raise Wrong("the position became NaN")
     err = float(p[-1] - TARGET)
+    swing = float(np.ptp(p[-200:]))  # over the last 2 s
+    if swing <= 5e-3 and abs(err) <= 5e-3:
+        _check_integral_action(fn)
+        return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind, and u integrates a held error"
+    # what kind of failure: 2 s of a slow loop can look like a run-away or a creep, so the same loop (a fresh
+    # controller) is also run for 60 s. It is unstable when it diverges or when its speed over the last 20 s
+    # exceeds that of the first 40 s (a stable loop comes to rest, whatever its offset)
+    longer = _longer_run(fn)
+    n = int(round(20.0 / DT))
+    growing = longer is None or float(np.max(np.abs(longer.state("v")[-n:]))) > float(
+        np.max(np.abs(longer.state("v")[:2 * n])))
+    # turns of p from 18 s on (from 10 s when it diverges before 60 s): a loop whose poles are all real turns
+    # back at most (number of poles − 1) times in all, twice for a PID; an oscillation keeps turning
+    steps = np.diff(p[int(round(10.0 / DT)):] if longer is None else longer.state("p")[len(p) - 200:])
+    steps = np.sign(steps[np.abs(steps) > 1e-9])
+    oscillating = int(np.count_nonzero(steps[1:] != steps[:-1])) >= 3
     # a loop still moving has no steady state: say so first, or its p(20 s) would read as an "offset"
-    last = p[-200:]
-    swing = float(np.ptp(last))
     if swing > 5e-3:
-        growing = swing > 1.5 * float(np.ptp(p[-400:-200]))
-        steps = np.diff(last)
-        monotone = bool(np.all(steps >= 0) or np.all(steps <= 0))
-        if growing and monotone:  # e.g. a real pole in the right half-plane (a wrong sign): not an oscillation
-            raise Wrong(f"running away over the last 2 s (moved {swing:.3f} m, more than 1.5× the 2 s before, "
-                        f"without oscillating): the closed loop is unstable; {UNSTABLE}")
-        if monotone:
+        if growing and not oscillating:  # e.g. a real pole in the right half-plane (a wrong sign)
+            raise Wrong(f"running away over the last 2 s (moved {swing:.3f} m without oscillating, and run for "
+                        f"60 s it speeds up or diverges): the closed loop is unstable; {UNSTABLE}")
+        if not oscillating:
             raise Wrong(f"still creeping over the last 2 s (moved {swing:.3f} m without oscillating): a slow "
                         "closed-loop pole: k_d too large for k_p (overdamped), or k_i too small")
         raise Wrong(f"still oscillating over the last 2 s (peak-to-peak {swing:.3f} m, "
                     f"{'growing: the closed loop is unstable' if growing else 'not yet settled'}): "
                     "add damping (k_d) or lower k_i")
-    if abs(err) > 5e-3:
-        err_10s = float(p[int(round(10.0 / DT))] - TARGET)
-        if abs(err) < 0.99 * abs(err_10s):  # still shrinking: a slow pole, not a constant offset
-            raise Wrong(f"error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m), still shrinking (p(10 s) − 1 = "
-                        f"{err_10s:+.4f} m): a slow closed-loop pole; with a PID, k_i too small (the slow pole is "
-                        "near −k_i/k_p): raise k_i, keeping k_i < k_p k_d")
-        hint = " — the wind holds p past the target, as it does under a PD (offset w/k_p): add integral action" \
-            if err > 0 else ""
-        raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
-    _check_integral_action(fn)
-    return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind, and u integrates a held error"
+    if growing:
+        raise Wrong(f"error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m), and run for 60 s the loop speeds up or "
+                    f"diverges: the closed loop is unstable; {UNSTABLE}")
+    err_60s = float(longer.final[0] - TARGET)
+    if abs(err_60s) < 0.99 * abs(err):  # still shrinking: a slow pole, not a constant offset
+        raise Wrong(f"error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m), still shrinking (run for 60 s: "
+                    f"p(60 s) − 1 = {err_60s:+.4f} m): a slow closed-loop pole; with a PID, k_i too small (the "
+                    "slow pole is near −k_i/k_p): raise k_i, keeping k_i < k_p k_d")
+    hint = " — the wind holds p past the target, as it does under a PD (offset w/k_p): add integral action" \
+        if err > 0 else ""
+    raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
+
+
+def _longer_run(fn, T=60.0):
+    """The grader's loop with a fresh controller, run for ``T`` s (None when it diverges)."""
+    try:
+        return simulate(DoubleIntegrator(), [0.0, 0.0], fn(DT), T=T, dt=DT, f_ext=np.array([WIND]))
+    except DivergenceError:
+        return None
 
 
 def _check_integral_action(fn, error=1e-3, T=20.0):
