@@ -94,8 +94,8 @@ CAPTIONS = {
                               "input j's headroom, the share of it that state i uses at its maximum (a row's sum is "
                               "the worst-case demand over |x| ≤ x_max), for the course's weights and for Bryson's.",
     "lec05_pole_placement.png": "Pole placement at −2 … −4.5 1/s against Bryson LQR on the linearized planar "
-                                "quadrotor from x0 = [1 m, −0.5 m, 0, …]: positions, and the moment each uses (LQR's "
-                                "extra fast poles, the attitude loop's among them, cost far more moment).",
+                                "quadrotor from x0 = [1 m, −0.5 m, 0, …]: positions, and the moment each uses (the extra "
+                                "fast poles of LQR's attitude loop cost far more moment).",
     "lec05_margins.png": "Nyquist plot of Bryson LQR on the linear model, the loop broken at one input (ΔF or M) "
                          "with the other closed: it stays outside the open disc of radius 1 centred at −1 "
                          "(|1 + L| ≥ 1), hence a phase margin of at least 60°.",
