@@ -380,6 +380,7 @@ def test_terminology_and_glossary():
     for path, text in texts.items():
         assert "bên trái mặt phẳng phức" not in text, path  # it is "nửa trái mặt phẳng phức"
         assert "bất ổn định" not in text, path  # one term for "unstable": "không ổn định"
+        assert "miền tuyến tính hóa" not in text, path  # Lec02's term: "miền hợp lệ" (of the linearization)
         prose = re.sub(r"`[^`]*`", "", text)  # API names such as `linearize(model)` are code, not terminology
         assert "linearize" not in prose and "linearization" not in prose, path  # the glossary's "tuyến tính hóa"
     glossary = (root / "GLOSSARY.md").read_text()
@@ -404,6 +405,8 @@ def test_module_readme_has_the_flow():
     text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "README.md").read_text()
     assert "f(x,u) → open loop chết → feedback → PD → LQR (cầu sang RL)" in text
     assert "Tài liệu tham khảo" in text and "GLOSSARY.md" in text
+    # Lec05's "độ cứng" is the stiffness of the simulated ODE (Lec05 §0), not a spring's (Lec04's k_p)
+    assert "độ cứng (stiff) khi mô phỏng" in text
 
 
 def test_lec05_rl_section_quotes_the_env_defaults():
