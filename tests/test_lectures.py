@@ -397,6 +397,12 @@ def test_terminology_and_glossary():
     # Lec05 names the MPC's horizon in Vietnamese, so the glossary has a row for it (its English-only *horizon* is
     # the length of a simulation, as in Lec04)
     assert "tầm dự báo" not in texts[root / "Lec05_LQR" / "README.md"] or "| tầm dự báo | (prediction) horizon |" in glossary
+    # Lec05 keeps the glossary's split between "ổn định tiệm cận" and "ổn định biên": the stabilizing CARE solution
+    # makes A − BK asymptotically stable (at a = q = 0, exercise 5.1, p = 0 leaves it marginal), and a spectral
+    # radius of exactly 1 (what the export refuses, radius >= 1) is not asymptotically stable, maybe only marginal
+    lec5 = texts[root / "Lec05_LQR" / "README.md"]
+    assert "(nghiệm làm `A − BK` ổn định tiệm cận,\ntức mọi trị riêng có `Re λ < 0`;" in lec5
+    assert "không ổn định tiệm cận (bán kính phổ ≥ 1)" in lec5
     # a "|" inside a code span still splits a GitHub table cell unless it is escaped ("\|")
     for path in [root / "GLOSSARY.md", root / "README.md", *root.glob("Lec0*/README.md"),
                  *root.glob("Lec0*/exercises/README.md")]:
