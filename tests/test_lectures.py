@@ -390,6 +390,7 @@ def test_terminology_and_glossary():
         assert "miền tuyến tính hóa" not in text, path  # Lec02's term: "miền hợp lệ" (of the linearization)
         prose = re.sub(r"`[^`]*`", "", text)  # API names such as `linearize(model)` are code, not terminology
         assert "linearize" not in prose and "linearization" not in prose, path  # the glossary's "tuyến tính hóa"
+        assert "tracking" not in prose, path  # the lectures' word for it is "bám" (bám tham chiếu, bám quỹ đạo)
     glossary = (root / "GLOSSARY.md").read_text()
     for term in ("trị riêng", "độ quá điều chỉnh", "sai số xác lập", "hàm truyền", "nửa trái mặt phẳng phức",
                  "không ổn định", "điều khiển được", "quan sát được", "dự trữ pha", "miền hút", "tần số cắt"):
@@ -427,6 +428,10 @@ def test_lec05_rl_section_quotes_the_env_defaults():
     env = PlanarHoverEnv()
     assert f"`crash_penalty = {env.task.crash_penalty:g}`" in text
     assert f"`position_limit` = {env.task.position_limit:g} m theo một trục" in text
+    # the reward is on the error from the target (the hover point or the tracked reference), as the envs
+    # document it, not on the state itself
+    assert "``-integral(e'Qe + du'R du) dt``" in PlanarHoverEnv.__doc__
+    assert "`−∫(eᵀQe + ΔuᵀRΔu) dt` trên mỗi bước (`e`: sai lệch\n  state khỏi đích" in text
     scale = inspect.signature(ResidualWrapper).parameters["scale"].default
     assert f"`clip(LQR(obs) + {scale:g}·a_agent, −1, 1)`" in text
     # §6: the cure for a continuous gain in a sampled loop is the sampled-data design, not "discretizing" the

@@ -71,7 +71,7 @@ class ROAResult:
     def figure(self, path):
         """Recovered / not per start for each controller (a map), and the peak thrust command (PNG)."""
         plt = pyplot()
-        fig, axes = plt.subplots(1, len(CONTROLLERS) + 1, figsize=(13, 3.4))
+        fig, axes = plt.subplots(1, len(CONTROLLERS) + 1, figsize=(15.5, 3.4))
         for ax, c in zip(axes, CONTROLLERS):
             ax.imshow(self.recovered[c].T.astype(float), origin="lower", cmap="RdYlGn", vmin=0, vmax=1,
                       aspect="auto", extent=_extent(self.tilts, self.offsets))
@@ -86,7 +86,8 @@ class ROAResult:
         ax.set_xlabel("góc nghiêng ban đầu [rad]")
         ax.set_ylabel("lực rotor lệnh lớn nhất / f_max")
         ax.set_title("lệnh lớn nhất trên mọi lệch ngang ban đầu", fontsize=9)
-        ax.legend(fontsize=7)
+        # beside the panel: inside it, the legend would hide part of the gain-scheduling curve
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         name = {"planar": "phẳng", "3d": "3D"}.get(self.vehicle, self.vehicle)
         fig.suptitle(f"Miền hút (xe {name}): xanh = về hover (< 0.1 m, < 0.1 rad), đỏ = không về (rơi, lật hoặc "
                      "chưa tới khi hết giờ bay)", fontsize=10)
