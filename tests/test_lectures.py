@@ -191,7 +191,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
         "Lec02_Dynamics": [f"{n[2]['free_fall_z_euler_m']:.3f} m", f"{n[2]['imbalance_final_y_z_theta'][2]:.2f} rad",
                            f"{n[2]['imbalance_theta_ddot']:.2f} rad/s²",
                            f"{n[2]['validity_error_by_tilt']['0.50'] * 100:.0f} %",
-                           f"{n[2]['static_cos_share_at_0.5'] * 100:.0f} %"],
+                           f"độ lớn phần đứng bằng {n[2]['static_cos_share_at_0.5'] * 100:.0f} % chuẩn"],
         "Lec03_Feedback": [f"{n[3]['p_final_m']:.3f} m", f"{n[3]['openloop_final_m']:.3f} m",
                            f"{n[3]['amplitude_ratio_after_40s']['euler']:.2f}",
                            f"{n[3]['amplitude_ratio_after_40s']['rk4']:.2f}"],
