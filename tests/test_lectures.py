@@ -406,6 +406,8 @@ def test_terminology_and_glossary():
     lec5 = texts[root / "Lec05_LQR" / "README.md"]
     assert "(nghiệm làm `A − BK` ổn định tiệm cận,\ntức mọi trị riêng có `Re λ < 0`;" in lec5
     assert "không ổn định tiệm cận (bán kính phổ ≥ 1)" in lec5
+    # Lab 1: "§3.2" points at the sampled-data LQR the export designs, not at the firmware's 1000 Hz loop
+    assert "LQR rời rạc (§3.2) cho đúng chu kỳ" in lec5 and "firmware; xem §3.2" not in lec5
     # a "|" inside a code span still splits a GitHub table cell unless it is escaped ("\|")
     for path in [root / "GLOSSARY.md", root / "README.md", *root.glob("Lec0*/README.md"),
                  *root.glob("Lec0*/exercises/README.md")]:
