@@ -94,7 +94,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
               f"{p.max():.2f}). Print the mean over a period, or add damping (PD: p -> "
               f"{pd.final[0]:.3f}; PID: p -> {pid.final[0]:.3f})."),
         Claim(3, "P thuần: dao động không tắt (robot lắc quanh đích mãi mãi)",
-              f"amplitude after 40 s / initial: semi-implicit {amp['semi_implicit']:.3f}, Euler {amp['euler']:.2f}, "
+              f"amplitude after 40 s / initial: semi-implicit {amp['semi_implicit']:.3f}, forward Euler {amp['euler']:.2f}, "
               f"RK4 {amp['rk4']:.2f}; eigenvalues ±j·2 ({res.numbers['closed_loop_class_P']})", Verdict.HOLDS,
               "True for the continuous loop (marginally stable). What a simulation shows depends on how it "
               "steps: the course's update is semi-implicit Euler, whose one-step matrix has determinant 1 and "

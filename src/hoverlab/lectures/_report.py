@@ -65,7 +65,8 @@ CAPTIONS = {
                                "settles with a static offset w/kp, PID reaches the target.",
     "lec03_p_only.png": "P only: an undamped oscillation about r + w/kp = 1.075 m, so the printed p(8 s) is not "
                         "the centre; and the same system under three integrators for 40 s (semi-implicit "
-                        "Euler keeps the amplitude, Euler grows it, RK4 with the input held for 10 ms grows it too).",
+                        "Euler keeps the amplitude, forward Euler grows it, RK4 with the input held for 10 ms grows "
+                        "it too).",
     "lec04_damping.png": "PD on the double integrator, kp = 9 (ωn = 3 rad/s): underdamped, critically damped "
                          "and overdamped step responses with overshoot (▼) and 2 % settling time (┆).",
     "lec04_splane.png": "Closed-loop eigenvalues in the s-plane as kd goes from 0 to 16, and the 2 % settling "
