@@ -414,6 +414,8 @@ def test_terminology_and_glossary():
     assert "không ổn định tiệm cận (bán kính phổ ≥ 1)" in lec5
     # Lab 1: "§3.2" points at the sampled-data LQR the export designs, not at the firmware's 1000 Hz loop
     assert "LQR rời rạc (§3.2) cho đúng chu kỳ" in lec5 and "firmware; xem §3.2" not in lec5
+    # place_poles refuses a pole repeated more than rank(B) times: the README says so next to "bất kỳ tập nào"
+    assert "`scipy.signal.place_poles`; hàm này không nhận cực lặp quá `rank B` lần" in lec5
     # a "|" inside a code span still splits a GitHub table cell unless it is escaped ("\|")
     for path in [root / "GLOSSARY.md", root / "README.md", *root.glob("Lec0*/README.md"),
                  *root.glob("Lec0*/exercises/README.md")]:
