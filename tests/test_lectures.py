@@ -377,6 +377,8 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     assert "vòng tròn đơn vị" not in lec3 and "đường tròn đơn vị" in lec3
     # one word for the target r, as in the lecture and bài 3.2 ("đích"); "mục tiêu" is the learning objectives'
     assert "mục tiêu" not in (root / "Lec03_Feedback" / "exercises" / "README.md").read_text()
+    # N/m is kg/s², not 1/s²: the two agree only on the exercise's 1 kg mass, as for w (N = m/s² trên 1 kg)
+    assert "N/m = 1/s²" not in (root / "Lec03_Feedback" / "exercises" / "README.md").read_text()
     # s³ + k_p s + k_i is unstable only when k_i ≠ 0 (k_i = 0 is P: marginally stable); in the captions and claims
     # the method that grows the swing is forward Euler (semi-implicit Euler is also "Euler")
     assert "Thiếu `k_d` (`k_d = 0`, `k_i > 0`)" in (root / "Lec03_Feedback" / "exercises" / "README.md").read_text()
