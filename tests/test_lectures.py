@@ -416,6 +416,8 @@ def test_terminology_and_glossary():
     assert "LQR rời rạc (§3.2) cho đúng chu kỳ" in lec5 and "firmware; xem §3.2" not in lec5
     # place_poles refuses a pole repeated more than rank(B) times: the README says so next to "bất kỳ tập nào"
     assert "`scipy.signal.place_poles`; hàm này không nhận cực lặp quá `rank B` lần" in lec5
+    # §3.7 names the measurement vector z, as the height z is named: the README says which z is meant
+    assert "`z` ở đây là vector phép đo, không phải độ cao `z`" in lec5
     # a "|" inside a code span still splits a GitHub table cell unless it is escaped ("\|")
     for path in [root / "GLOSSARY.md", root / "README.md", *root.glob("Lec0*/README.md"),
                  *root.glob("Lec0*/exercises/README.md")]:
