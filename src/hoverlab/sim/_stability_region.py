@@ -40,7 +40,7 @@ class StepStability:
         """The computed alternatives: which methods are stable at this ``dt``, and the ``dt`` each needs."""
         others = {m: h for m, h in self.max_stable_dt_by_method.items() if m != self.method}
         ok = [m for m, h in others.items() if h >= self.dt]
-        limits = ", ".join(f"{m} dt < {_fmt(h)} s" for m, h in self.max_stable_dt_by_method.items())
+        limits = ", ".join(f"{m} dt <= {_fmt(h)} s" for m, h in self.max_stable_dt_by_method.items())
         text = f"Largest stable dt for these eigenvalues: {limits}. "
         if ok:
             text += f"At dt = {self.dt:.3g} s, {' or '.join(ok)} is stable. "
