@@ -1,4 +1,5 @@
 import json
+import re
 
 import numpy as np
 import pytest
@@ -77,8 +78,11 @@ def test_a_slow_attitude_loop_fails():
     # Lecture 1: a 10 Hz loop cannot naively replace the 500 Hz attitude loop
     x0 = np.zeros(6)
     x0[2] = 0.1
-    with pytest.raises(DivergenceError, match="flipped"):
+    with pytest.raises(DivergenceError, match="flipped") as err:
         flight_stack(planar(), rates={"attitude": 10.0}).run(x0, 20.0)
+    # the message's two numbers must read as different, even when both round to 1.57
+    tilt_s, limit_s = re.search(r"tilt (\S+) rad > max_tilt = (\S+) rad", str(err.value)).groups()
+    assert float(tilt_s) > float(limit_s)
     ok = flight_stack(planar(), rates={"attitude": 500.0}).run(x0, 3.0)
     assert abs(ok["x"][1][-1, 2]) < 1e-3
 

@@ -145,8 +145,11 @@ class FlightLoop:
             return
         tilts = tilt(self.plant, x)
         if np.any(tilts > self.max_tilt):
+            worst = float(np.max(tilts))
+            # enough digits that the two printed numbers differ (3 would print "1.57 > 1.57" near pi/2)
+            digits = next((n for n in range(3, 13) if f"{worst:.{n}g}" != f"{self.max_tilt:.{n}g}"), 13)
             raise DivergenceError(f"the vehicle left its flight envelope at t = {t:.4g} s: tilt "
-                                  f"{np.max(tilts):.3g} rad > max_tilt = {self.max_tilt:.3g} rad (it flipped); "
+                                  f"{worst:.{digits}g} rad > max_tilt = {self.max_tilt:.{digits}g} rad (it flipped); "
                                   f"state {np.array2string(np.asarray(x).reshape(-1, x.shape[-1])[0], precision=3)}",
                                   t, x)
 
