@@ -375,6 +375,8 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     # one term for the unit circle, as in Lec01 ("đường tròn đơn vị")
     assert "quán tính" not in lec3 and "R = r`" not in lec3 and "K_π = −∂π/∂x" in lec3
     assert "vòng tròn đơn vị" not in lec3 and "đường tròn đơn vị" in lec3
+    # one term for overshoot (GLOSSARY: "quá điều chỉnh"; colloquial words only inside quotes of the summary)
+    assert "quá đà" not in lec3 and "quá điều chỉnh" in lec3
     # one word for the target r, as in the lecture and bài 3.2 ("đích"); "mục tiêu" is the learning objectives'
     assert "mục tiêu" not in (root / "Lec03_Feedback" / "exercises" / "README.md").read_text()
     # N/m is kg/s², not 1/s²: the two agree only on the exercise's 1 kg mass, as for w (N = m/s² trên 1 kg)
