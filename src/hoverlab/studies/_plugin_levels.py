@@ -17,9 +17,9 @@ from ._common import bryson_weights, claim, pyplot, save
 from ._vehicle import FirmwareMotors, ImperfectState, RealisticVehicle
 
 LEVELS = ("waypoint", "attitude", "motors")
-#: the stack block each level's policy replaces, and its rate (Hz): the envs' defaults
 #: the stack block each level replaces (the policy runs at that block's rate)
 STACK_BLOCK = {"waypoint": "planner", "attitude": "position", "motors": "attitude"}
+#: the rate each level's policy runs at (Hz): the environments' defaults
 RATE_HZ = {"waypoint": 10.0, "attitude": 50.0, "motors": 100.0}
 TASKS = ("hover", "track")
 #: where the hover task starts, relative to the hover point [x, y, z] (m)

@@ -19,7 +19,8 @@ LABELS = {"lqr": "LQR + bão hòa", "scheduled": "gain scheduling", "mpc": "MPC 
 
 @dataclass(frozen=True)
 class ROAConfig:
-    """The sampled grid and the controllers' settings. Defaults are the tour's grid; tests pass smaller ones."""
+    """The sampled grid and the controllers' settings. Defaults are the lecture's 7 × 5 grid
+    (``python -m hoverlab.studies``); the Lec05 demo (so the tour) and the tests pass smaller ones."""
 
     tilts: tuple = (0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)  #: initial tilt, rad (planar theta; 3D roll)
     offsets: tuple = (0.0, 2.0, 4.0, 6.0, 8.0)  #: initial lateral offset, m (planar y; 3D y)
