@@ -161,8 +161,9 @@ class PluginResult:
                       "holds" if risky == {"motors"} else "partly",
                       "The motor-level policy faces the motor lag, PWM curve, battery sag and latency alone at "
                       "100 Hz; at the attitude and waypoint levels the firmware's 500 Hz attitude loop absorbs "
-                      "them. What remains at every level is the trim error (mass, thrust curve) that no level "
-                      "without integral action removes.")]
+                      "them. What remains at every level is the trim error (mass, thrust curve): the motor-level LQR has "
+                      "no integral action and keeps it; at the other two levels the position PID's integral removes "
+                      "it only slowly (slowest position-loop pole at s = -1 1/s).")]
 
 
 def plugin_levels(seed: int = 0, config: PluginConfig | None = None) -> PluginResult:
