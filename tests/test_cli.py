@@ -1,4 +1,7 @@
 import json
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -56,3 +59,17 @@ def test_analyze_text(capsys):
 def test_errors_are_messages_not_tracebacks(capsys, argv, needle):
     code, _, err = run(capsys, *argv)
     assert code == 2 and needle in err and "Traceback" not in err
+
+
+def test_a_reader_that_closes_early_gets_no_traceback():
+    # `hoverlab grade ... | head -1`: the pipe closes while the grader still prints
+    root = pathlib.Path(__file__).resolve().parents[1]
+    solution = root / "Lectures/Lec01_Robotics/exercises/solution.py"
+    proc = subprocess.Popen([sys.executable, "-m", "hoverlab", "grade", "Lec01", str(solution)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert first.startswith(b"Lecture 1")
+    assert "Traceback" not in err and "Broken pipe" not in err and "BrokenPipeError" not in err

@@ -277,17 +277,18 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     tilted = [v for k, v in far.items() if float(k) >= 0.5]
     assert far["0.05"] > 0.1 > max(tilted)
     quotes["Lec02_Dynamics"] += [f"`θ0 ≈ {onset:.3f} rad`", f"({far['0.05'] * 100:.0f} % ở `θ0 = 0.05 rad`)",
-                                 f"chỉ còn {min(tilted) * 100:.0f}–{max(tilted) * 100:.0f} % (hàng `y0 = 2`",
+                                 f"chỉ còn {min(tilted) * 100:.1f}–{max(tilted) * 100:.1f} % (hàng `y0 = 2`",
                                  "khối Jordan cỡ " + " và ".join(map(str, n[2]["hover_jordan_block_sizes"])) + ","]
     assert sum(n[2]["hover_jordan_block_sizes"]) == 6
     # the closed loop breaks by saturation: unclipped, the same loops stay close at every tilt, and the two
     # small tilts (no saturation) give the clipped numbers
     free = n[2]["validity_error_unclipped_by_tilt"]
     assert max(free.values()) == free["1.30"] < 0.05 and all(free[k] == pytest.approx(validity[k]) for k in ("0.05", "0.15"))
+    assert np.all(np.diff([free[k] for k in sorted(free, key=float)]) > 0)  # "chỉ tăng dần tới … ở 1.3 rad"
     far_cmd = n[2]["initial_command_over_fmax_offset_2m_tilt_0.05"]
     far_free = n[2]["validity_error_unclipped_offset_2m_tilt_0.05"]
     assert far_cmd > 1 and far_free < 0.1 < far["0.05"]
-    quotes["Lec02_Dynamics"] += [f"không quá {free['1.30'] * 100:.1f} % tới tận 1.3 rad",
+    quotes["Lec02_Dynamics"] += [f"chỉ tăng dần tới {free['1.30'] * 100:.1f} % ở 1.3 rad",
                                  f"tới {far_cmd:.2f} `f_max` (không cắt lực: {far_free * 100:.1f} %)"]
     lam = sorted(n[5]["bryson_closed_loop_eigenvalues"])
     quotes["Lec05_LQR"] += [f"λ = {n[5]['fastest_eigenvalue']:,.0f} 1/s".replace(",", " ").replace("-", "−"),

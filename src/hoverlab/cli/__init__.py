@@ -112,6 +112,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"hoverlab {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader closed early (`hoverlab ... | head`): stop quietly, as other command-line tools do, and
+        # point stdout at devnull so the interpreter's final flush does not raise again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OSError as exc:
         return _fail(args.command, str(exc), 2, as_json)
     except Exception as exc:  # a bug in hoverlab: say so in one line, keep the traceback for HOVERLAB_DEBUG
