@@ -146,6 +146,24 @@ def test_lec1_vision_row_latency_is_in_samples():
     np.testing.assert_allclose(z[k, :2], x[int(np.argmin(np.abs(t - (tm[k] - 0.08)))), :2], atol=1e-12)
 
 
+def test_lec1_flip_message_is_quoted_as_printed():
+    """Lec01 §5 quotes the 10 Hz DivergenceError as `… (it flipped); state […]`: the message goes on after
+    "(it flipped)" with the state, so the quote marks that tail."""
+    import pathlib
+
+    from hoverlab import DivergenceError
+    from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
+    from hoverlab.stack import flight_stack
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec01_Robotics" / "README.md").read_text()
+    assert "(`DivergenceError: … (it flipped); state […]`)" in text
+    x0 = np.zeros(6)
+    x0[2] = 0.1
+    with pytest.raises(DivergenceError) as info:
+        flight_stack(PlanarQuadrotor(PlanarQuadrotorParams.crazyflie()), rates={"attitude": 10.0}).run(x0, 4.0)
+    assert re.search(r"\(it flipped\); state \[.+\]$", str(info.value), re.S)
+
+
 def test_tour_table_prints_every_claim(capsys, tmp_path):
     assert cli(["lecture", "3", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
