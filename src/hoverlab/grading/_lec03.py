@@ -40,7 +40,7 @@ def check_controller(fn):
     if not np.all(np.isfinite(p)):
         raise Wrong("the position became NaN")
     err = float(p[-1] - TARGET)
-    swing = float(np.ptp(p[-200:]))  # over the last 2 s
+    swing = float(np.ptp(p[-201:]))  # over the last 2 s (t = 18.00 … 20.00 s)
     if swing <= 5e-3 and abs(err) <= 5e-3:
         _check_integral_action(fn)
         return f"p(20 s) = {p[-1]:.4f} m under the 0.3 m/s² wind, and u integrates a held error"
@@ -53,7 +53,7 @@ def check_controller(fn):
         np.max(np.abs(longer.state("v")[:2 * n])))
     # turns of p from 18 s on (from 10 s when it diverges before 60 s): a loop whose poles are all real turns
     # back at most (number of poles − 1) times in all, twice for a PID; an oscillation keeps turning
-    steps = np.diff(p[int(round(10.0 / DT)):] if longer is None else longer.state("p")[len(p) - 200:])
+    steps = np.diff(p[int(round(10.0 / DT)):] if longer is None else longer.state("p")[len(p) - 201:])
     steps = np.sign(steps[np.abs(steps) > 1e-9])
     oscillating = int(np.count_nonzero(steps[1:] != steps[:-1])) >= 3
     # a loop still moving has no steady state: say so first, or its p(20 s) would read as an "offset"
