@@ -90,6 +90,20 @@ def test_lec4_claims(claims):
     assert np.all(V[edge] > n["lyapunov_level_c_grid"])  # the box holds both ellipses
     assert np.all(v_dot[(V < c) & (V > 0)] < 0)
     assert np.any(v_dot[V < n["lyapunov_level_c_grid"]] >= 0)  # the grid's bound is too large
+    # the simulated region of attraction is the true one on the grid (the text's "12 s", "khoảng 74 %"): a
+    # simulation twice as long catches the same fraction of starts
+    import pathlib
+
+    from hoverlab.sim import simulate
+
+    th, om = np.meshgrid(np.linspace(-np.pi, np.pi, 121) + np.pi, np.linspace(-8.0, 8.0, 121))  # the demo's grid
+    grid = np.stack([th.ravel(), om.ravel()], axis=-1)
+    end = simulate(demo.Pendulum(demo.PEND), grid, demo.pendulum_upright_pd, T=2 * demo.ROA_T, dt=0.01,
+                   method="rk4").final
+    caught = (np.abs(np.angle(np.exp(1j * (end[:, 0] - np.pi)))) < 0.05) & (np.abs(end[:, 1]) < 0.05)
+    assert np.mean(caught) == n["roa_area_fraction_true"]
+    readme = pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec04_Stability_PD" / "README.md"
+    assert f"mô phỏng lưới 121 × 121 điểm, {demo.ROA_T:g} s" in readme.read_text()
 
 
 def test_lec5_claims(claims):

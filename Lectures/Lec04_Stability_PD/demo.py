@@ -27,6 +27,7 @@ WIND = 0.3  # m/s^2, the constant push of Lecture 3
 #: the Lyapunov example: a pendulum held upright by a PD whose torque saturates at PEND.u_limit (N*m)
 PEND = PendulumParams(mass=1.0, length=1.0, gravity=9.81, damping=0.0, u_limit=5.0)
 PEND_KP, PEND_KD = 20.0, 6.0  # N*m/rad, N*m*s/rad
+ROA_T = 12.0  # s, the region-of-attraction simulations: long enough that a longer one catches no more starts
 
 
 def pd_run(kd, T=T):
@@ -151,7 +152,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     bad_fine = v_dot(dx_fine).reshape(len(radii), len(angles)) >= 0
     first_bad = int(np.argmax(bad_fine.any(axis=1))) if bad_fine.any() else len(radii)
     c_level = float(radii[first_bad - 1] ** 2) if first_bad > 0 else 0.0
-    sim = simulate(pend, grid, pendulum_upright_pd, T=6.0, dt=0.01, method="rk4")
+    sim = simulate(pend, grid, pendulum_upright_pd, T=ROA_T, dt=0.01, method="rk4")
     end = sim.final
     caught = (np.abs(np.angle(np.exp(1j * (end[:, 0] - np.pi)))) < 0.05) & (np.abs(end[:, 1]) < 0.05)
     inside = V < c_level
@@ -301,8 +302,8 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.contourf(TH, OM, caught.reshape(TH.shape).astype(float), levels=[-0.5, 0.5, 1.5], colors=["#f6d3d3", "#d3ecd3"])
     ax.contour(TH, OM, V.reshape(TH.shape), levels=[c_level], colors="C0", linewidths=2)
-    ax.plot([], [], "s", color="#d3ecd3", label="mô phỏng 6 s: về thẳng đứng (miền hút thật)")
-    ax.plot([], [], "s", color="#f6d3d3", label="mô phỏng 6 s: không về")
+    ax.plot([], [], "s", color="#d3ecd3", label=f"mô phỏng {ROA_T:g} s: về thẳng đứng (miền hút thật)")
+    ax.plot([], [], "s", color="#f6d3d3", label=f"mô phỏng {ROA_T:g} s: không về")
     ax.plot([], [], "-", color="C0", lw=2, label=f"ước lượng Lyapunov V(x) = {c_level:.2f}")
     ax.plot(np.pi, 0, "k*", ms=10, label="cân bằng θ = π (thẳng đứng)")
     ax.set_xlabel("góc θ [rad]")

@@ -81,7 +81,7 @@ CAPTIONS = {
                          "phase margin 180° + ∠L(jωc) and the delay it tolerates, PM/ωc; the phase stays above "
                          "−180° at every ω > 0, so the gain margin is infinite.",
     "lec04_lyapunov.png": "Inverted pendulum held upright by a PD whose torque saturates below mgl: the region of "
-                          "attraction from 6 s simulations on a grid of starts, and the Lyapunov estimate (the "
+                          "attraction from 12 s simulations on a grid of starts, and the Lyapunov estimate (the "
                           "largest ellipse V = δxᵀPδx = c, P from the linearization, with V̇ < 0 inside except at the "
                           "upright) lying inside it.",
     "lec05_stiff.png": "The course's LQR loop (Euler, dt = 2 ms) blows up: |1 + λ dt| > 1 per step for the "
