@@ -1,6 +1,7 @@
 """Every lecture demo runs headless and its claims are checked against the numbers the seed prints."""
 
 import json
+import pathlib
 import re
 
 import numpy as np
@@ -31,7 +32,7 @@ def test_tour_writes_report_with_every_figure(tour_dir, claims):
     for f in figures:
         name = f.rsplit("/", 1)[-1]
         assert f"data-file='{name}'" in html
-        assert (tour_dir / f.split(str(tour_dir) + "/")[-1]).exists() or __import__("pathlib").Path(f).exists()
+        assert (tour_dir / f.split(str(tour_dir) + "/")[-1]).exists() or pathlib.Path(f).exists()
     assert html.count("data:image/png;base64,") == len(figures)
 
 
@@ -92,8 +93,6 @@ def test_lec4_claims(claims):
     assert np.any(v_dot[V < n["lyapunov_level_c_grid"]] >= 0)  # the grid's bound is too large
     # the simulated region of attraction is the true one on the grid (the text's "12 s", "khoảng 74 %"): a
     # simulation twice as long catches the same fraction of starts
-    import pathlib
-
     from hoverlab.sim import simulate
 
     th, om = np.meshgrid(np.linspace(-np.pi, np.pi, 121) + np.pi, np.linspace(-8.0, 8.0, 121))  # the demo's grid
@@ -143,8 +142,6 @@ def test_lec1_claims(claims):
 
 def test_lec1_vision_row_latency_is_in_samples():
     """Lec01 §3.3: `MotionCapture(model, rate_hz=25, latency=2)` delays by 2 samples, i.e. 80 ms at 25 Hz."""
-    import pathlib
-
     from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
     from hoverlab.sensing import MotionCapture
     from hoverlab.stack import flight_stack
@@ -163,8 +160,6 @@ def test_lec1_vision_row_latency_is_in_samples():
 def test_lec1_flip_message_is_quoted_as_printed():
     """Lec01 §5 quotes the 10 Hz DivergenceError as `… (it flipped); state […]`: the message goes on after
     "(it flipped)" with the state, so the quote marks that tail."""
-    import pathlib
-
     from hoverlab import DivergenceError
     from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
     from hoverlab.stack import flight_stack
@@ -191,8 +186,6 @@ def test_lecture_json(capsys, tmp_path):
 
 
 def test_demo_files_are_the_code_the_tour_runs():
-    import pathlib
-
     from hoverlab.lectures import FOLDERS, demo_module
 
     root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
@@ -211,7 +204,6 @@ def test_demo_files_are_the_code_the_tour_runs():
 
 def test_every_number_in_the_texts_comes_from_the_demos(claims):
     """Each quoted number in a lecture text is the demo's number, formatted as the text quotes it."""
-    import pathlib
 
     root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
     n = {k: claims[k]["numbers"] for k in claims}
@@ -425,7 +417,6 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
 
 
 def test_terminology_and_glossary():
-    import pathlib
 
     root = pathlib.Path(__file__).resolve().parents[1] / "Lectures"
     texts = {p: p.read_text() for p in root.glob("Lec0*/README.md")}
@@ -465,7 +456,6 @@ def test_terminology_and_glossary():
 
 
 def test_module_readme_has_the_flow():
-    import pathlib
 
     text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "README.md").read_text()
     assert "f(x,u) → open loop chết → feedback → PD → LQR (cầu sang RL)" in text
@@ -477,8 +467,6 @@ def test_module_readme_has_the_flow():
 def test_lec05_rl_section_quotes_the_env_defaults():
     """Lec05 §5 quotes the nonlinear envs' crash penalty and position limit and the residual wrapper's scale."""
     import inspect
-    import pathlib
-
     from hoverlab.rl import PlanarHoverEnv, ResidualWrapper
 
     text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec05_LQR" / "README.md").read_text()
