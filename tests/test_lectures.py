@@ -235,8 +235,8 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     est = one["phase_estimate"]
     quotes["Lec01_Robotics"] += [f"f = k_d/2 = {one['slowest_stable_rate_closed_form_hz']:.1f} Hz",
                                  f"dự trữ pha {est['phase_margin_deg']:.1f}° ở `ω_c = {est['crossover_rad_s']:.1f} rad/s`",
-                                 f"dự trữ trễ {est['delay_margin_s'] * 1000:.0f} ms (",
-                                 f"`T/2 < {est['delay_margin_s'] * 1000:.0f} ms`, tức `f > {est['slowest_rate_hz']:.1f} Hz`",
+                                 f"dự trữ trễ {est['delay_margin_s'] * 1000:.2f} ms (",
+                                 f"`T/2 < {est['delay_margin_s'] * 1000:.2f} ms`, tức `f > {est['slowest_rate_hz']:.1f} Hz`",
                                  f"thì ra `f > {est['slowest_rate_with_wn_hz']:.1f} Hz`"]
     # the closed form is the eigenvalue limit; the phase estimate at the crossover is close, at w_n it is not
     assert one["slowest_stable_attitude_rate_hz"] == pytest.approx(one["slowest_stable_rate_closed_form_hz"], rel=1e-9)
@@ -248,6 +248,8 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     closed = np.array([[1 - kp1 * T_lim**2 / 2, T_lim - kd1 * T_lim**2 / 2], [-kp1 * T_lim, 1 - kd1 * T_lim]])
     np.testing.assert_allclose(sorted(np.linalg.eigvals(closed).real), [-1.0, 1 - 2 * kp1 / kd1**2], atol=1e-12)
     assert abs(est["slowest_rate_hz"] / one["slowest_stable_attitude_rate_hz"] - 1) < 0.05
+    # "T/2 < <margin> ms, tức f > <f> Hz": the quoted margin, as printed, gives the quoted rate
+    assert f"{1 / (2 * round(est['delay_margin_s'], 5)):.1f}" == f"{est['slowest_rate_hz']:.1f}"
     assert est["slowest_rate_with_wn_hz"] < 12.5 < one["slowest_stable_attitude_rate_hz"]
     quotes["Lec01_Robotics"] += [f"`k_p = {one['attitude_kp']:.1f}` 1/s², `k_d = {one['attitude_kd']:.0f}` 1/s",
                                  f"ω_n = {one['attitude_wn_rad_s']:.0f} rad/s",
