@@ -301,7 +301,7 @@ def test_every_number_in_the_texts_comes_from_the_demos(claims):
     tilted = [v for k, v in far.items() if float(k) >= 0.5]
     assert far["0.05"] > 0.1 > max(tilted)
     quotes["Lec02_Dynamics"] += [f"`θ0 ≈ {onset:.3f} rad`", f"({far['0.05'] * 100:.0f} % ở `θ0 = 0.05 rad`)",
-                                 f"chỉ còn {min(tilted) * 100:.1f}–{max(tilted) * 100:.1f} % (hàng `y0 = 2`",
+                                 f"chỉ còn {min(tilted) * 100:.1f}–{max(tilted) * 100:.1f} % (hàng `y0 = 2 m`",
                                  "khối Jordan cỡ " + " và ".join(map(str, n[2]["hover_jordan_block_sizes"])) + ","]
     assert sum(n[2]["hover_jordan_block_sizes"]) == 6
     # the closed loop breaks by saturation: unclipped, the same loops stay close at every tilt, and the two
