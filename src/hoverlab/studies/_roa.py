@@ -90,8 +90,8 @@ class ROAResult:
         # beside the panel: inside it, the legend would hide part of the gain-scheduling curve
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         name = {"planar": "phẳng", "3d": "3D"}.get(self.vehicle, self.vehicle)
-        fig.suptitle(f"Miền hút (xe {name}): xanh = về hover (< 0.1 m, < 0.1 rad), đỏ = không về (rơi, lật hoặc "
-                     "chưa tới khi hết giờ bay)", fontsize=10)
+        fig.suptitle(f"Miền hút (xe {name}): xanh = về hover (cuối chuyến < 0.1 m, < 0.1 rad; không lúc nào tụt quá "
+                     "1 m), đỏ = không về (rơi, lật hoặc chưa tới khi hết giờ bay)", fontsize=10)
         return save(fig, path)
 
     def claims(self) -> list[dict]:
