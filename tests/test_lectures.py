@@ -466,6 +466,15 @@ def test_module_readme_has_the_flow():
     assert "độ cứng (stiff) khi mô phỏng" in text
 
 
+def test_lec05_exercise_quotes_the_lq_env_observation_clip():
+    """Exercise 5.4 defines obs = x / x_max and says where the env clips it (its observation_space bounds)."""
+    from hoverlab.rl import PlanarHoverLQEnv
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec05_LQR" / "exercises" / "README.md").read_text()
+    bound = float(PlanarHoverLQEnv().observation_space.high[0])
+    assert f"bị cắt theo `[−{bound:g}, {bound:g}]`, biên của `observation_space`" in text
+
+
 def test_lec05_rl_section_quotes_the_env_defaults():
     """Lec05 §5 quotes the nonlinear envs' crash penalty and position limit and the residual wrapper's scale."""
     import inspect
