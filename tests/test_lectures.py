@@ -157,6 +157,21 @@ def test_lec1_vision_row_latency_is_in_samples():
     np.testing.assert_allclose(z[k, :2], x[int(np.argmin(np.abs(t - (tm[k] - 0.08)))), :2], atol=1e-12)
 
 
+def test_lec1_gimbal_lock_is_at_pitch_90_for_hoverlab_euler_order():
+    """Lec01 §3.1 puts the Euler singularity at pitch = ±90° for hoverlab's Z-Y-X order: there only roll − yaw
+    (at +90°) or roll + yaw (at −90°) is seen by the attitude, so roll and yaw cannot be told apart."""
+    from hoverlab.models import quat_from_euler
+
+    text = (pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec01_Robotics" / "README.md").read_text()
+    assert "(gimbal lock; với thứ tự Z-Y-X mà hoverlab dùng:\npitch = ±90°)" in text
+    for pitch, sign in ((np.pi / 2, -1.0), (-np.pi / 2, 1.0)):
+        q1 = quat_from_euler(0.3, pitch, 0.1)
+        q2 = quat_from_euler(0.5, pitch, 0.1 - sign * 0.2)  # same roll + sign * yaw
+        assert min(np.abs(q1 - q2).max(), np.abs(q1 + q2).max()) < 1e-12
+    q1, q2 = quat_from_euler(0.3, 0.2, 0.1), quat_from_euler(0.5, 0.2, -0.1)  # away from ±90°: distinct
+    assert min(np.abs(q1 - q2).max(), np.abs(q1 + q2).max()) > 1e-3
+
+
 def test_lec1_flip_message_is_quoted_as_printed():
     """Lec01 §5 quotes the 10 Hz DivergenceError as `… (it flipped); state […]`: the message goes on after
     "(it flipped)" with the state, so the quote marks that tail."""
