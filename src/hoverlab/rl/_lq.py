@@ -31,7 +31,8 @@ class PlanarHoverLQEnv(gym.Env):
     deviations (N), reward ``-[x; du]' W [x; du]``: exactly ``-integral(x'Qx + du'R du) dt`` over the step
     with Bryson's Q, R. Hence the optimal return from ``x0`` is ``-x0' P x0`` with ``P`` from
     :meth:`optimum` (``hoverlab.control.lqr(..., dt)``), up to the tail beyond the episode.
-    Observation ``x / x_max``; never terminates, truncates at ``episode_seconds``. The action scale is
+    Observation ``x / x_max`` clipped to ``±OBS_BOUND`` (the observation space's bounds; the state itself
+    is not clipped); never terminates, truncates at ``episode_seconds``. The action scale is
     the planar hover env's (``min(hover, f_max - hover)`` per rotor), so a policy trained there can be
     certified here unchanged; ``Box(-1, 1)`` is that nominal range, but as the problem has no limits,
     any finite action is applied linearly (nothing is clipped).
@@ -130,9 +131,10 @@ class QuadHoverLQEnv(PlanarHoverLQEnv):
     vector, rad/s), four rotor-thrust deviations (N), the exact sampled-data quadratic cost and no limits —
     the 3D twin of :class:`PlanarHoverLQEnv`, whose optimal return from ``x0`` is ``-x0' P x0``.
 
-    Observation ``x / x_max`` with the 3D hover env's Bryson maxima (``0.5 m, 1 m/s, 0.3/0.3/0.5 rad,
-    3 rad/s``) and action scale, so a motor-level policy trained on ``hoverlab/QuadHover-v0`` is certified
-    here unchanged. (It subclasses the planar class so the shared baselines treat both alike.)
+    Observation ``x / x_max`` (clipped to ``±OBS_BOUND`` like the planar one) with the 3D hover env's
+    Bryson maxima (``0.5 m, 1 m/s, 0.3/0.3/0.5 rad, 3 rad/s``) and action scale, so a motor-level policy
+    trained on ``hoverlab/QuadHover-v0`` is certified here unchanged. (It subclasses the planar class so the
+    shared baselines treat both alike.)
     """
 
     twin_id = "hoverlab/QuadHover-v0"
