@@ -188,6 +188,28 @@ def test_lec1_flip_message_is_quoted_as_printed():
     assert re.search(r"\(it flipped\); state \[.+\]$", str(info.value), re.S)
 
 
+def test_lec1_sampled_attitude_title_says_unstable_not_flips():
+    """Lec01 figure lec01_sampled_attitude: ρ > 1 makes the sampled attitude loop alone unstable, but it does not
+    always flip the stack: at 1000/58 = 17.24 Hz ρ = 1.06, yet the stack (its position loop feeding the attitude
+    setpoint) flies and the alternating mode dies out. So the title reads "ρ > 1 ⇒ không ổn định", not "⇒ lật"."""
+    import importlib.util
+
+    from hoverlab.models import PlanarQuadrotor, PlanarQuadrotorParams
+    from hoverlab.stack import flight_stack
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "Lectures" / "Lec01_Robotics" / "demo.py"
+    assert "ρ > 1 ⇒ không ổn định" in path.read_text() and "⇒ lật" not in path.read_text()
+    spec = importlib.util.spec_from_file_location("lec01_demo", path)
+    demo = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(demo)
+    rate = 1000.0 / 58
+    assert demo.sampled_attitude_radius(rate) > 1.05
+    x0 = np.zeros(6)
+    x0[2] = 0.1
+    t, x = flight_stack(PlanarQuadrotor(PlanarQuadrotorParams.crazyflie()), rates={"attitude": rate}).run(x0, 4.0)["x"]
+    assert np.max(np.abs(x[t > 3.0, 2])) < 0.01
+
+
 def test_tour_table_prints_every_claim(capsys, tmp_path):
     assert cli(["lecture", "3", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

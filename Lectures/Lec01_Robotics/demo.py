@@ -245,7 +245,7 @@ def main(out_dir=HERE / "figures") -> LectureResult:
     ax.axvline(rate_limit, color="C3", ls=":", label=f"tần số tối thiểu ≈ {rate_limit:.1f} Hz")
     ax.set_xlabel("tần số vòng attitude [Hz]")
     ax.set_ylabel("bán kính phổ ρ [–]")
-    ax.set_title("Vòng attitude lấy mẫu (PD, ωn = 25 rad/s, giữ bậc 0): ρ > 1 ⇒ lật")
+    ax.set_title("Vòng attitude lấy mẫu (PD, ωn = 25 rad/s, giữ bậc 0): ρ > 1 ⇒ không ổn định")
     ax.legend(fontsize=7)
     res.figures.append(save_figure(fig, out_dir, "lec01_sampled_attitude.png"))
 
