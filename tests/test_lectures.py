@@ -204,6 +204,8 @@ def test_lec1_sampled_attitude_title_says_unstable_not_flips():
     spec.loader.exec_module(demo)
     rate = 1000.0 / 58
     assert demo.sampled_attitude_radius(rate) > 1.05
+    readme = (path.parent / "README.md").read_text()
+    assert f"1000/58 ≈ {rate:.2f} Hz, `ρ = {demo.sampled_attitude_radius(rate):.2f}`" in readme
     x0 = np.zeros(6)
     x0[2] = 0.1
     t, x = flight_stack(PlanarQuadrotor(PlanarQuadrotorParams.crazyflie()), rates={"attitude": rate}).run(x0, 4.0)["x"]
