@@ -33,7 +33,7 @@ def check_controller(fn):
     if not callable(ctrl):
         raise Wrong(f"make_controller(dt) must return a callable (t, x) -> u, got {type(ctrl).__name__}")
     try:
-        tr = simulate(DoubleIntegrator(), [0.0, 0.0], ctrl, T=20.0, dt=DT, f_ext=np.array([WIND]))
+        tr = _fly(ctrl, T=20.0)
     except DivergenceError as exc:
         raise Wrong(f"the closed loop diverges ({exc}); {UNSTABLE}") from None
     p = tr.state("p")
@@ -80,10 +80,15 @@ def check_controller(fn):
     raise Wrong(f"steady-state error p(20 s) − 1 = {err:+.4f} m (allowed ±0.005 m){hint}")
 
 
+def _fly(ctrl, T):
+    """The grader's loop: the 1 kg mass from rest at 0, the constant wind, ``T`` s at ``DT``."""
+    return simulate(DoubleIntegrator(), [0.0, 0.0], ctrl, T=T, dt=DT, f_ext=np.array([WIND]))
+
+
 def _longer_run(fn, T=60.0):
     """The grader's loop with a fresh controller, run for ``T`` s (None when it diverges)."""
     try:
-        return simulate(DoubleIntegrator(), [0.0, 0.0], fn(DT), T=T, dt=DT, f_ext=np.array([WIND]))
+        return _fly(fn(DT), T)
     except DivergenceError:
         return None
 
